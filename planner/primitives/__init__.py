@@ -1,0 +1,15 @@
+"""Motion primitives and their libraries (§4.1, §7.1–7.2 of the seed).
+
+    >>> from planner.primitives import load_library
+    >>> library = load_library("letters/")          # name → Primitive
+    >>> traj = library["h"].trajectory()            # planner.mj.Trajectory, m, from 0 s
+
+Public API: `Primitive`, `Source`, `KeyOrientations`, `load_library(path)`,
+`save_library(library, path)`, `load_primitive(file)`.
+"""
+
+from planner.primitives.library import load_library, load_primitive, save_library
+from planner.primitives.primitive import FRAMES, KeyOrientations, Primitive, Source
+
+__all__ = ["FRAMES", "KeyOrientations", "Primitive", "Source", "load_library",
+           "load_primitive", "save_library"]

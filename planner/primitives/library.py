@@ -1,0 +1,287 @@
+"""Primitive libraries on disk: a folder of human-readable JSON files with a schema version.
+
+Layout of a library folder::
+
+    LIBDIR/library.json     {"schema": "planner.library", "version": 1,
+                             "primitives": ["a", "b", ...], "description": "..."}
+    LIBDIR/<name>.json      one primitive (see `primitive_to_dict` for the fields)
+
+Floats are written with ``repr`` precision, so a save/load round trip is bit for bit.
+Every file is written atomically (temporary file, then rename; the manifest last), so an
+interrupted save leaves the previous library readable. Loading is strict: an unknown
+field, a missing one, a wrong shape or type, a non-finite value or a newer schema each
+raise an `InputError` naming the file, the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from planner.errors import InputError, PlannerError
+from planner.primitives.primitive import KeyOrientations, Primitive, Source
+
+SCHEMA = "planner.library"
+PRIMITIVE_SCHEMA = "planner.primitive"
+#: The schema version this code writes; it reads this version and older ones.
+VERSION = 1
+MANIFEST = "library.json"
+
+_SOURCE_FIELDS = ("kind", "file", "channel", "start", "end", "rate", "filter", "cutoff",
+                  "tolerance", "rms_error", "max_error", "capped")
+_PRIMITIVE_FIELDS = ("schema", "version", "name", "frame", "units", "description",
+                     "times", "points", "start", "end", "entry", "exit", "anchor",
+                     "contact", "orientations", "source")
+_UNITS = {"length": "m", "time": "s"}
+
+
+# ------------------------------------------------------------------------- writing
+def primitive_to_dict(p: Primitive) -> dict:
+    """The JSON-ready dictionary of one primitive (lists of floats, metres, seconds)."""
+    def vec(a):
+        return [float(x) for x in np.asarray(a).ravel()]
+
+    return {
+        "schema": PRIMITIVE_SCHEMA,
+        "version": VERSION,
+        "name": p.name,
+        "frame": p.frame,
+        "units": dict(_UNITS),
+        "description": p.description,
+        "times": vec(p.times),
+        "points": [vec(row) for row in p.points],
+        "start": {"velocity": vec(p.start[0]), "acceleration": vec(p.start[1])},
+        "end": {"velocity": vec(p.end[0]), "acceleration": vec(p.end[1])},
+        "entry": vec(p.entry),
+        "exit": vec(p.exit),
+        "anchor": vec(p.anchor),
+        "contact": None if p.contact is None else [bool(c) for c in p.contact],
+        "orientations": None if p.orientations is None else {
+            "times": vec(p.orientations.times),
+            "quaternions": [vec(row) for row in p.orientations.quaternions],
+        },
+        "source": {name: getattr(p.source, name) for name in _SOURCE_FIELDS},
+    }
+
+
+def save_library(library: Mapping[str, Primitive], path, *, description: str = "") -> Path:
+    """Writes ``library`` (name → `Primitive`) as the folder ``path``; returns the path.
+
+    The folder is created if missing. Files of primitives no longer in the library are
+    removed after the new manifest is in place. Each key must equal its primitive's name.
+    """
+    path = Path(path)
+    items = list(library.items())
+    for key, prim in items:
+        if not isinstance(prim, Primitive):
+            raise InputError("must be a Primitive", name=f"library[{key!r}]",
+                             value=type(prim).__name__)
+        if key != prim.name:
+            raise InputError("key differs from the primitive's name",
+                             name=f"library[{key!r}]", value=prim.name)
+    if path.exists() and not path.is_dir():
+        raise InputError("exists and is not a folder", source=str(path))
+    path.mkdir(parents=True, exist_ok=True)
+    old = _manifest_names(path) if (path / MANIFEST).is_file() else []
+    for name, prim in items:
+        _write_json(path / f"{name}.json", primitive_to_dict(prim))
+    _write_json(path / MANIFEST, {"schema": SCHEMA, "version": VERSION,
+                                  "description": description,
+                                  "primitives": [name for name, _ in items]})
+    for name in set(old) - {name for name, _ in items}:
+        (path / f"{name}.json").unlink(missing_ok=True)
+    return path
+
+
+def _write_json(path: Path, data) -> None:
+    text = json.dumps(data, indent=1, allow_nan=False) + "\n"
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+# ------------------------------------------------------------------------- reading
+def load_library(path) -> dict[str, Primitive]:
+    """Reads the library folder ``path``: a dict name → `Primitive`, in manifest order."""
+    path = Path(path)
+    if not path.is_dir():
+        raise InputError("no such library folder", source=str(path))
+    names = _manifest_names(path)
+    return {name: load_primitive(path / f"{name}.json", expected_name=name)
+            for name in names}
+
+
+def _manifest_names(path: Path) -> list[str]:
+    file = path / MANIFEST
+    data = _read_json(file)
+    _check_fields(data, ("schema", "version", "description", "primitives"), file, "",
+                  optional=("description",))
+    _check_schema(data, SCHEMA, file)
+    names = data["primitives"]
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise InputError("must be a list of primitive names", name="primitives",
+                         value=names, source=str(file))
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise InputError("names a primitive twice", name="primitives", value=dup,
+                         source=str(file))
+    return names
+
+
+def load_primitive(file, *, expected_name: str | None = None) -> Primitive:
+    """Reads one primitive file strictly (see the module docstring)."""
+    file = Path(file)
+    data = _read_json(file)
+    _check_fields(data, _PRIMITIVE_FIELDS, file, "")
+    _check_schema(data, PRIMITIVE_SCHEMA, file)
+    if data["units"] != _UNITS:
+        raise InputError("unsupported units", name="units", value=data["units"],
+                         valid=json.dumps(_UNITS), source=str(file))
+    if expected_name is not None and data["name"] != expected_name:
+        raise InputError("differs from the file's name in the manifest", name="name",
+                         value=data["name"], valid=repr(expected_name), source=str(file))
+    for key in ("name", "frame", "description"):
+        if not isinstance(data[key], str):
+            raise InputError("must be a string", name=key, value=data[key], source=str(file))
+    try:
+        n = len(data["times"]) if isinstance(data["times"], list) else None
+        times = _numbers(data["times"], (n,), "times", file)
+        points = _numbers(data["points"], (n, 3), "points", file)
+        start = _condition(data["start"], "start", file)
+        end = _condition(data["end"], "end", file)
+        entry, exit_, anchor = (_numbers(data[k], (3,), k, file)
+                                for k in ("entry", "exit", "anchor"))
+        contact = data["contact"]
+        if contact is not None:
+            if not isinstance(contact, list) or not all(isinstance(c, bool) for c in contact):
+                raise InputError("must be null or a list of booleans", name="contact",
+                                 value=contact, source=str(file))
+            contact = np.array(contact, dtype=bool)
+        orientations = data["orientations"]
+        if orientations is not None:
+            _check_fields(orientations, ("times", "quaternions"), file, "orientations.")
+            k = len(orientations["times"]) if isinstance(orientations["times"], list) else None
+            orientations = KeyOrientations(
+                times=_numbers(orientations["times"], (k,), "orientations.times", file),
+                quaternions=_numbers(orientations["quaternions"], (k, 4),
+                                     "orientations.quaternions", file))
+        src = data["source"]
+        _check_fields(src, _SOURCE_FIELDS, file, "source.")
+        for key in _SOURCE_FIELDS:
+            value = src[key]
+            if key == "capped":
+                ok = isinstance(value, bool)
+            elif key in ("kind", "file", "channel", "filter"):
+                ok = value is None or isinstance(value, str)
+            else:
+                ok = value is None or (isinstance(value, (int, float))
+                                       and not isinstance(value, bool))
+            if not ok:
+                raise InputError("wrong type", name=f"source.{key}", value=value,
+                                 source=str(file))
+        source = Source(**src)
+        return Primitive(name=data["name"], times=times, points=points, start=start,
+                         end=end, entry=entry, exit=exit_, anchor=anchor, contact=contact,
+                         orientations=orientations, frame=data["frame"],
+                         description=data["description"], source=source)
+    except InputError as exc:
+        if exc.source:
+            raise
+        raise InputError(str(exc), source=str(file)) from None
+
+
+def _read_json(file: Path):
+    try:
+        text = file.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", source=str(file)) from None
+
+    def bad_constant(name):
+        raise InputError("non-finite numbers are not allowed", value=name, source=str(file))
+
+    try:
+        data = json.loads(text, parse_constant=bad_constant)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg} at line {exc.lineno}, column "
+                         f"{exc.colno}", source=str(file)) from None
+    if not isinstance(data, dict):
+        raise InputError("must hold a JSON object", value=type(data).__name__,
+                         source=str(file))
+    return data
+
+
+def _check_fields(data, fields, file, prefix, optional=()):
+    if not isinstance(data, dict):
+        raise InputError("must be an object", name=prefix.rstrip(".") or "(root)",
+                         value=data, source=str(file))
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        raise InputError("unknown field", name=f"{prefix}{unknown[0]}",
+                         valid=", ".join(fields), source=str(file))
+    missing = [k for k in fields if k not in data and k not in optional]
+    if missing:
+        raise InputError("missing field", name=f"{prefix}{missing[0]}", source=str(file))
+
+
+def _check_schema(data, schema, file):
+    if data["schema"] != schema:
+        raise InputError("not a planner file of this kind", name="schema",
+                         value=data["schema"], valid=repr(schema), source=str(file))
+    version = data["version"]
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise InputError("must be a positive integer", name="version", value=version,
+                         source=str(file))
+    if version > VERSION:
+        raise InputError("written by a newer planner", name="version", value=version,
+                         valid=f"<= {VERSION} (upgrade planner to read it)",
+                         source=str(file))
+
+
+def _numbers(value, shape, name, file) -> np.ndarray:
+    def walk(v, depth):
+        if depth == len(shape):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise InputError("must be a number", name=name, value=v, source=str(file))
+            if not math.isfinite(v):
+                raise InputError("must be finite", name=name, value=v, source=str(file))
+            return
+        if not isinstance(v, list):
+            raise InputError("wrong shape", name=name, valid=_shape_text(shape),
+                             source=str(file))
+        want = shape[depth]
+        if want is not None and len(v) != want:
+            raise InputError("wrong shape", name=name, value=len(v),
+                             valid=_shape_text(shape), source=str(file))
+        for item in v:
+            walk(item, depth + 1)
+
+    walk(value, 0)
+    return np.array(value, dtype=float).reshape([s if s is not None else -1 for s in shape])
+
+
+def _shape_text(shape) -> str:
+    return "a nested list of shape (" + ", ".join("n" if s is None else str(s)
+                                                  for s in shape) + ")"
+
+
+def _condition(value, name, file):
+    _check_fields(value, ("velocity", "acceleration"), file, f"{name}.")
+    return (_numbers(value["velocity"], (3,), f"{name}.velocity", file),
+            _numbers(value["acceleration"], (3,), f"{name}.acceleration", file))
+
+
+__all__ = ["PlannerError", "load_library", "load_primitive", "primitive_to_dict",
+           "save_library"]

@@ -1,0 +1,264 @@
+"""Motion primitives: minimum-jerk via points and times, placement points, provenance.
+
+A `Primitive` is what a library stores (§4.1, §7.1–7.2 of the seed): the via points and via
+times of a minimum-jerk motion, its end conditions, the points a show places it by (entry,
+exit, anchor: Fig. 7.1/7.4), optional key orientations, and where it came from (`Source`).
+
+Frames and units: positions in metres, times in seconds from 0 (the first via point),
+in the primitive's own frame (`Primitive.frame` says which: a recording's frame turned z-up,
+or the writing plane of a letter). Placing a primitive in a robot's workspace belongs to
+the show (`planner.compose`), never to the library.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from planner._checks import finite, float_array
+from planner.errors import InputError
+
+#: Frame names a primitive may declare.
+FRAME_RECORDING = "recording"     # a motion-capture frame, turned z-up
+FRAME_WRITING = "writing_plane"   # x along the baseline, y up the sheet, z out of the sheet
+FRAMES = (FRAME_RECORDING, FRAME_WRITING)
+
+#: Kinds of `Source`.
+SOURCE_KINDS = ("mocap", "font", "generated", "manual")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Source:
+    """Where a primitive came from, and how well its via points reproduce it.
+
+    Attributes:
+        kind: one of `SOURCE_KINDS`.
+        file: the recording or font it came from (as the user named it), or ``None``.
+        channel: marker or joint name (mocap), glyph (font), or ``None``.
+        start, end: time range in the recording, seconds from its first frame, or ``None``.
+        rate: sampling rate of the recording, Hz, or ``None``.
+        filter: the low-pass filter applied (e.g. ``"butterworth order 4, zero-phase"``),
+            or ``None`` when none was.
+        cutoff: the filter's cut-off frequency, Hz, or ``None``.
+        tolerance: the fit tolerance on the max error, metres, or ``None``.
+        rms_error, max_error: the fit's errors against the (filtered) samples, metres.
+        capped: ``True`` when the fit stopped at its via-point cap, not at the tolerance.
+    """
+
+    kind: str = "manual"
+    file: str | None = None
+    channel: str | None = None
+    start: float | None = None
+    end: float | None = None
+    rate: float | None = None
+    filter: str | None = None
+    cutoff: float | None = None
+    tolerance: float | None = None
+    rms_error: float | None = None
+    max_error: float | None = None
+    capped: bool = False
+
+    def __post_init__(self):
+        if self.kind not in SOURCE_KINDS:
+            raise InputError("unknown source kind", name="source.kind", value=self.kind,
+                             valid=", ".join(SOURCE_KINDS))
+        for name in ("start", "end", "rate", "cutoff", "tolerance", "rms_error",
+                     "max_error"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise InputError("not a number", name=f"source.{name}", value=value) from None
+            if not np.isfinite(value):
+                raise InputError("must be finite", name=f"source.{name}", value=value)
+            object.__setattr__(self, name, value)
+        for name in ("rate", "cutoff", "tolerance"):
+            value = getattr(self, name)
+            if value is not None and value <= 0:
+                raise InputError("must be positive", name=f"source.{name}", value=value,
+                                 valid="> 0")
+        if (self.start is not None and self.end is not None and not self.end > self.start):
+            raise InputError("end must follow start", name="source.end", value=self.end,
+                             valid=f"> start = {self.start:.9g} s")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class KeyOrientations:
+    """Tool orientations at key times of a primitive (interpolated by the show).
+
+    Attributes:
+        times: shape (k,), seconds from the primitive's start, strictly increasing.
+        quaternions: shape (k, 4), unit quaternions (w, x, y, z) of the tool in the
+            primitive's frame.
+    """
+
+    times: np.ndarray
+    quaternions: np.ndarray
+
+    def __post_init__(self):
+        t = float_array(self.times, "orientations.times")
+        q = float_array(self.quaternions, "orientations.quaternions")
+        if t.ndim != 1 or t.size < 1:
+            raise InputError("must be a non-empty 1-D array", name="orientations.times",
+                             value=t.shape)
+        if q.shape != (t.size, 4):
+            raise InputError("must have one (w, x, y, z) row per key time",
+                             name="orientations.quaternions", value=q.shape,
+                             valid=f"shape ({t.size}, 4)")
+        finite(t, "orientations.times")
+        finite(q, "orientations.quaternions")
+        if np.any(np.diff(t) <= 0):
+            i = int(np.argmax(np.diff(t) <= 0)) + 1
+            raise InputError("must increase strictly", name="orientations.times", index=i,
+                             value=t[i])
+        norms = np.linalg.norm(q, axis=1)
+        if np.any(np.abs(norms - 1) > 1e-6):
+            i = int(np.argmax(np.abs(norms - 1)))
+            raise InputError("must be unit quaternions", name="orientations.quaternions",
+                             index=i, value=norms[i], valid="norm 1 ± 1e-6")
+        t.setflags(write=False)
+        q = q / norms[:, None]
+        q.setflags(write=False)
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "quaternions", q)
+
+
+def _point(value, name: str) -> np.ndarray:
+    arr = float_array(value, name)
+    if arr.shape != (3,):
+        raise InputError("must be a 3-D point", name=name, value=arr.shape, valid="shape (3,)")
+    finite(arr, name)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Primitive:
+    """A stored minimum-jerk motion.
+
+    Attributes:
+        name: the primitive's name in its library (letters, digits, ``_``, ``-``, ``.``).
+        times: via times, shape (n,), seconds, ``times[0] == 0``, strictly increasing.
+        points: via points, shape (n, 3), metres, in ``frame``.
+        start, end: (velocity, acceleration) at the first / last via point, each shape
+            (3,), m/s and m/s² (zeros: at rest).
+        entry, exit: the points a show joins the primitive by (where the motion enters and
+            leaves it; for letters, on the baseline), shape (3,), metres. Default: the first
+            and last via points.
+        anchor: the point a show places the primitive by (Fig. 7.1/7.4), shape (3,),
+            metres. Default: the entry point.
+        contact: ``None``, or shape (n-1,) booleans: segment i is in contact with the work
+            surface (pen down). Segments not in contact are lifts or free motion.
+        orientations: optional `KeyOrientations`.
+        frame: one of `FRAMES`.
+        description: free text.
+        source: provenance and fit quality (`Source`).
+    """
+
+    name: str
+    times: np.ndarray
+    points: np.ndarray
+    start: tuple = None
+    end: tuple = None
+    entry: np.ndarray = None
+    exit: np.ndarray = None
+    anchor: np.ndarray = None
+    contact: np.ndarray | None = None
+    orientations: KeyOrientations | None = None
+    frame: str = FRAME_RECORDING
+    description: str = ""
+    source: Source = field(default_factory=Source)
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not _valid_name(self.name):
+            raise InputError("must be a non-empty name of letters, digits, '_', '-', '.'",
+                             name="name", value=self.name)
+        pts = float_array(self.points, "points")
+        if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 2:
+            raise InputError("must have shape (n, 3) with n >= 2", name="points",
+                             value=pts.shape)
+        finite(pts, "points")
+        n = pts.shape[0]
+        t = float_array(self.times, "times")
+        if t.shape != (n,):
+            raise InputError("must have one time per via point", name="times",
+                             value=t.shape, valid=f"shape ({n},)")
+        finite(t, "times")
+        if t[0] != 0:
+            raise InputError("must start at 0 s", name="times", index=0, value=t[0],
+                             valid="0")
+        if np.any(np.diff(t) <= 0):
+            i = int(np.argmax(np.diff(t) <= 0)) + 1
+            raise InputError("must increase strictly", name="times", index=i, value=t[i],
+                             valid=f"> {t[i - 1]:.9g}")
+        pts.setflags(write=False)
+        t.setflags(write=False)
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "times", t)
+        for name in ("start", "end"):
+            object.__setattr__(self, name, _condition(getattr(self, name), name))
+        entry = pts[0] if self.entry is None else self.entry
+        exit_ = pts[-1] if self.exit is None else self.exit
+        object.__setattr__(self, "entry", _point(entry, "entry"))
+        object.__setattr__(self, "exit", _point(exit_, "exit"))
+        anchor = self.entry if self.anchor is None else self.anchor
+        object.__setattr__(self, "anchor", _point(anchor, "anchor"))
+        if self.contact is not None:
+            c = np.asarray(self.contact)
+            if c.shape != (n - 1,) or c.dtype != bool:
+                raise InputError("must be one boolean per segment", name="contact",
+                                 value=c.shape, valid=f"shape ({n - 1},), booleans")
+            c = c.copy()
+            c.setflags(write=False)
+            object.__setattr__(self, "contact", c)
+        if self.orientations is not None and not isinstance(self.orientations,
+                                                            KeyOrientations):
+            raise InputError("must be a KeyOrientations or None", name="orientations",
+                             value=type(self.orientations).__name__)
+        if self.frame not in FRAMES:
+            raise InputError("unknown frame", name="frame", value=self.frame,
+                             valid=", ".join(FRAMES))
+        if not isinstance(self.source, Source):
+            raise InputError("must be a Source", name="source",
+                             value=type(self.source).__name__)
+
+    @property
+    def duration(self) -> float:
+        """Duration in seconds (the last via time)."""
+        return float(self.times[-1])
+
+    @property
+    def num_via_points(self) -> int:
+        return int(self.points.shape[0])
+
+    def trajectory(self):
+        """The minimum-jerk trajectory through the via points at the via times (MJTF),
+        a `planner.mj.Trajectory` in metres, time from 0 s."""
+        from planner.mj import mjtf
+
+        return mjtf(self.times, self.points, start=self.start, end=self.end)
+
+    def replace(self, **changes) -> Primitive:
+        """A copy with ``changes`` applied (validated again)."""
+        return replace(self, **changes)
+
+
+def _valid_name(name: str) -> bool:
+    return bool(name) and len(name) <= 64 and all(c.isalnum() or c in "_-." for c in name) \
+        and name.isascii() and name[0] != "."
+
+
+def _condition(value, name: str):
+    if value is None:
+        zero = np.zeros(3)
+        zero.setflags(write=False)
+        return (zero, zero)
+    try:
+        velocity, acceleration = value
+    except (TypeError, ValueError):
+        raise InputError("must be None (rest) or a (velocity, acceleration) pair",
+                         name=name, value=value) from None
+    return (_point(velocity, f"{name}.velocity"), _point(acceleration, f"{name}.acceleration"))

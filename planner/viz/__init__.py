@@ -1,0 +1,1 @@
+"""Looking at plans: MeshCat scenes and animations (through Drake) and matplotlib plots."""
