@@ -108,6 +108,26 @@ class LimitError(KinematicsError):
     """A joint position, speed, acceleration or torque limit is exceeded."""
 
 
+class CollisionError(KinematicsError):
+    """Two bodies of the cell touch or come closer than the margin along a motion.
+
+    Attributes (besides `KinematicsError`'s): pair, the two body names (e.g.
+    ``("link_4", "table")``); distance, their signed distance at ``time`` (m, negative when
+    they penetrate); report, the full `planner.robots.collision.CollisionReport` or ``None``.
+    """
+
+    def __init__(self, message: str, *, time: float | None = None, pair=None,
+                 distance: float | None = None, pose=None, report=None):
+        self.pair = tuple(pair) if pair is not None else None
+        self.distance = distance
+        self.report = report
+        if self.pair is not None:
+            message = f"{message}: {self.pair[0]} and {self.pair[1]}"
+        if distance is not None:
+            message = f"{message} (signed distance {distance * 1e3:.1f} mm)"
+        super().__init__(message, time=time, pose=pose)
+
+
 def _fmt_index(index: Any) -> str:
     if isinstance(index, tuple):
         return ", ".join(str(i) for i in index)

@@ -54,8 +54,8 @@
       <material name="abb_white"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.05" rpy="0 0 0"/>
-      <geometry><box size="0.18 0.18 0.10"/></geometry>
+      <origin xyz="-0.005 0 0.05" rpy="0 0 0"/>
+      <geometry><box size="0.192 0.182 0.102"/></geometry>
     </collision>
   </link>
 
@@ -76,8 +76,8 @@
       <material name="abb_white"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.215" rpy="0 0 0"/>
-      <geometry><box size="0.14 0.16 0.23"/></geometry>
+      <origin xyz="0 0 0.226" rpy="0 0 0"/>
+      <geometry><box size="0.144 0.164 0.252"/></geometry>
     </collision>
   </link>
 
@@ -98,8 +98,12 @@
       <material name="abb_white"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.135" rpy="0 0 0"/>
-      <geometry><box size="0.10 0.12 0.37"/></geometry>
+      <origin xyz="0 0 0.11" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.124 0.32"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.27" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.052" length="0.124"/></geometry>
     </collision>
   </link>
 
@@ -137,8 +141,12 @@
       <material name="abb_white"/>
     </visual>
     <collision>
-      <origin xyz="0.17 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.04" length="0.26"/></geometry>
+      <origin xyz="0.174 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.04" length="0.252"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.28 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.044 0.084 0.059"/></geometry>
     </collision>
   </link>
 
@@ -159,8 +167,8 @@
       <material name="abb_white"/>
     </visual>
     <collision>
-      <origin xyz="0.02 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.09 0.065 0.056"/></geometry>
+      <origin xyz="0.0175 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.095 0.069 0.06"/></geometry>
     </collision>
   </link>
 

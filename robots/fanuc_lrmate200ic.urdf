@@ -118,7 +118,15 @@
     </visual>
     <collision>
       <origin xyz="0 0 0.15" rpy="0 0 0"/>
-      <geometry><box size="0.10 0.11 0.40"/></geometry>
+      <geometry><box size="0.10 0.11 0.30"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.057" length="0.194"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.30" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.052" length="0.114"/></geometry>
     </collision>
   </link>
 
@@ -162,8 +170,12 @@
       <material name="fanuc_yellow"/>
     </visual>
     <collision>
-      <origin xyz="0.19 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.045" length="0.26"/></geometry>
+      <origin xyz="0.185 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.045" length="0.274"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.30 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.044 0.094 0.069"/></geometry>
     </collision>
   </link>
 
@@ -185,8 +197,8 @@
       <material name="fanuc_yellow"/>
     </visual>
     <collision>
-      <origin xyz="0.02 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.10 0.075 0.065"/></geometry>
+      <origin xyz="0.018 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.104 0.079 0.068"/></geometry>
     </collision>
   </link>
 

@@ -67,9 +67,14 @@ def resolve(name_or_path) -> Path:
 
 
 def _builtin_path(filename: str) -> Path:
-    """A shipped model file: from the installed package ``planner.robots.models``, or —
-    when ``planner`` is imported from a source checkout that was not installed (e.g. the
-    repository root on ``sys.path``) — from the checkout's top-level ``robots/`` folder."""
+    """A shipped model file: when ``planner`` is imported from a source checkout (a
+    ``pyproject.toml`` beside the package), from that checkout's top-level ``robots/``
+    folder — even if another checkout is installed in editable mode, whose
+    ``planner.robots.models`` would point elsewhere; otherwise from the installed package
+    ``planner.robots.models``."""
+    root = Path(__file__).resolve().parents[2]
+    if (root / "pyproject.toml").is_file() and (root / "robots" / filename).is_file():
+        return root / "robots" / filename
     try:
         ref = resources.files("planner.robots.models").joinpath(filename)
     except ModuleNotFoundError:
