@@ -46,9 +46,10 @@ def main():
 
 
 def _register() -> None:
-    from planner.cli import trajectory
+    from planner.cli import trajectory, view
 
     main.add_command(trajectory.command)
+    main.add_command(view.command)
 
 
 _register()

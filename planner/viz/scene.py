@@ -221,7 +221,6 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
         Box,
         CollisionFilterDeclaration,
         Cylinder,
-        GeometrySet,
     )
     from pydrake.math import RigidTransform
     from pydrake.multibody.parsing import Parser

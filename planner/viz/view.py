@@ -1,0 +1,130 @@
+"""Previewing a finished build folder (``planner view``): read its outputs, draw them.
+
+`view_build` reads ``report.json`` (``robot``) and ``joints.csv`` (required), and
+``trajectory.csv`` (the TCP path, drawn as a line) and ``via_points.csv`` (spheres coloured
+by segment kind) when present, then serves the animation live on localhost or writes a
+static HTML. The optional report keys ``tool`` (``{"length": m, "radius": m}``), ``sheet``
+(``{"X_WS": 4×4, "size": [w, h], "thickness": m}``) and ``boxes`` (``[{"name", "size":
+[x, y, z], "X_WC": 4×4}]``), in metres in the robot base frame, add the pen and the cell.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planner.errors import InputError
+
+
+@dataclass(frozen=True, eq=False)
+class BuildPreview:
+    """What `load_build` read from a build folder (see the module docstring)."""
+
+    folder: Path
+    robot: str
+    times: np.ndarray
+    q: np.ndarray
+    path_points: np.ndarray | None
+    via_points: np.ndarray | None
+    via_labels: tuple[str, ...] | None
+    tool: object | None
+    sheet: object | None
+    boxes: tuple
+    missing: tuple[str, ...]
+
+
+def load_build(outputs_dir) -> BuildPreview:
+    """Read what the preview needs from a build folder.
+
+    Raises:
+        InputError: not a folder, ``report.json`` or ``joints.csv`` missing or malformed,
+            a malformed optional file or report key.
+    """
+    from planner.io.build_outputs import (
+        read_joints_csv,
+        read_report,
+        read_trajectory_csv,
+        read_via_points_csv,
+    )
+
+    folder = Path(outputs_dir)
+    if not folder.is_dir():
+        raise InputError("not a build folder", name="BUILD_DIR", value=str(folder))
+    for required in ("report.json", "joints.csv"):
+        if not (folder / required).is_file():
+            raise InputError(f"{required} is missing: run `planner build` (and its export "
+                             "stage) first", name="BUILD_DIR", value=str(folder))
+    report = read_report(folder / "report.json")
+    times, q = read_joints_csv(folder / "joints.csv")
+    missing = []
+    path_points = None
+    if (folder / "trajectory.csv").is_file():
+        _, path_points = read_trajectory_csv(folder / "trajectory.csv")
+    else:
+        missing.append("trajectory.csv")
+    via_points = via_labels = None
+    if (folder / "via_points.csv").is_file():
+        via = read_via_points_csv(folder / "via_points.csv")
+        via_points, via_labels = via.points, via.kind
+    else:
+        missing.append("via_points.csv")
+    source = str(folder / "report.json")
+    tool, sheet, boxes = _cell(report, source)
+    return BuildPreview(folder=folder, robot=report["robot"], times=times, q=q,
+                        path_points=path_points, via_points=via_points,
+                        via_labels=via_labels, tool=tool, sheet=sheet, boxes=boxes,
+                        missing=tuple(missing))
+
+
+def _cell(report: dict, source: str):
+    from planner.viz.scene import CellBox, Pen, Sheet
+
+    def build(cls, key, value, fields):
+        if not isinstance(value, dict):
+            raise InputError("must be an object", name=key, value=value, source=source)
+        unknown = sorted(set(value) - set(fields))
+        if unknown:
+            raise InputError("unknown keys", name=key, value=unknown,
+                             valid=", ".join(fields), source=source)
+        try:
+            return cls(**value)
+        except InputError as exc:
+            raise InputError(str(exc), name=key, source=source) from None
+        except TypeError as exc:
+            raise InputError(f"incomplete: {exc}", name=key, source=source) from None
+
+    tool = sheet = None
+    if report.get("tool") is not None:
+        tool = build(Pen, "tool", report["tool"], ("length", "radius"))
+    if report.get("sheet") is not None:
+        sheet = build(Sheet, "sheet", report["sheet"], ("X_WS", "size", "thickness"))
+    boxes = report.get("boxes") or []
+    if not isinstance(boxes, list):
+        raise InputError("must be a list", name="boxes", value=boxes, source=source)
+    boxes = tuple(build(CellBox, f"boxes[{i}]", b, ("name", "size", "X_WC"))
+                  for i, b in enumerate(boxes))
+    return tool, sheet, boxes
+
+
+def view_build(outputs_dir, *, html=None, port: int | None = None, force: bool = False,
+               block: bool = True, out=None):
+    """Preview a build folder: write a static HTML to ``html`` (returns its path), or —
+    without ``html`` — serve it live on localhost (``port`` None: the first free one of
+    7000–7099), print the URL and, with ``block``, wait until Ctrl-C (returns the
+    `planner.viz.meshcat.LivePreview`)."""
+    from planner.viz.meshcat import serve_preview, write_preview_html
+
+    build = load_build(outputs_dir)
+    kwargs = dict(path_points=build.path_points, via_points=build.via_points,
+                  via_labels=build.via_labels, sheet=build.sheet, boxes=build.boxes,
+                  tool=build.tool)
+    if html is not None:
+        return write_preview_html(html, build.robot, build.times, build.q, force=force,
+                                  **kwargs)
+    return serve_preview(build.robot, build.times, build.q, port=port, block=block, out=out,
+                         **kwargs)
+
+
+__all__ = ["BuildPreview", "load_build", "view_build"]
