@@ -99,7 +99,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 0.11" rpy="0 0 0"/>
-      <geometry><box size="0.09 0.124 0.32"/></geometry>
+      <geometry><box size="0.062 0.124 0.32"/></geometry>
     </collision>
     <collision>
       <origin xyz="0 0 0.27" rpy="1.5707963267948966 0 0"/>

@@ -118,7 +118,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 0.15" rpy="0 0 0"/>
-      <geometry><box size="0.10 0.11 0.30"/></geometry>
+      <geometry><box size="0.074 0.11 0.30"/></geometry>
     </collision>
     <collision>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>

@@ -18,6 +18,7 @@ MeshCat here.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -26,31 +27,59 @@ from planner.errors import CollisionError, InputError
 from planner.robots import _validate
 
 
+class Approach(NamedTuple):
+    """The nearest approach over a path: signed distance (m), when (s) and which pair."""
+
+    distance: float
+    time: float
+    pair: tuple[str, str] | None
+
+
 @dataclass(frozen=True, eq=False, kw_only=True)
 class CollisionReport:
-    """Clearances along a joint path.
+    """Clearances along a joint path, for self pairs (two bodies of the arm and its tool)
+    and cell pairs (the arm or tool against the sheet or a box).
 
     Attributes:
         times: sample times, (N,) s.
-        clearance: the smallest signed distance over the checked pairs at each sample,
-            (N,) m (negative: penetration depth); +inf where no pair is checked.
-        nearest: index into ``pairs`` of the pair achieving it, (N,) int (−1 if none).
+        self_clearance, cell_clearance: the smallest signed distance over the checked self
+            (resp. cell) pairs at each sample, (N,) m (negative: penetration depth); +inf
+            where there is no such pair.
+        self_nearest, cell_nearest: index into ``pairs`` of the pair achieving it, (N,)
+            int (−1 if none).
         pairs: the checked body pairs (names, each pair sorted), allowed ones excluded.
+        kinds: "self" or "cell" for each of ``pairs``.
         allowed: the allowed pairs, as declared (sorted).
-        margin: a sample collides when its clearance is below this (m).
+        margin, self_margin: a sample collides when a cell pair is closer than ``margin``
+            or a self pair closer than ``self_margin`` (m).
     """
 
     times: np.ndarray
-    clearance: np.ndarray
-    nearest: np.ndarray
+    self_clearance: np.ndarray
+    self_nearest: np.ndarray
+    cell_clearance: np.ndarray
+    cell_nearest: np.ndarray
     pairs: tuple[tuple[str, str], ...]
+    kinds: tuple[str, ...]
     allowed: tuple[tuple[str, str], ...]
     margin: float
+    self_margin: float
+
+    @property
+    def clearance(self) -> np.ndarray:
+        """The smallest signed distance over every checked pair at each sample, (N,) m."""
+        return np.minimum(self.self_clearance, self.cell_clearance)
+
+    @property
+    def nearest(self) -> np.ndarray:
+        """Index into ``pairs`` of the pair achieving `clearance`, (N,) int (−1: none)."""
+        return np.where(self.self_clearance <= self.cell_clearance, self.self_nearest,
+                        self.cell_nearest)
 
     @property
     def colliding(self) -> np.ndarray:
-        """Samples whose clearance is below the margin, (N,) bool."""
-        return self.clearance < self.margin
+        """Samples where a pair is closer than its margin, (N,) bool."""
+        return (self.cell_clearance < self.margin) | (self.self_clearance < self.self_margin)
 
     @property
     def collides(self) -> bool:
@@ -69,54 +98,77 @@ class CollisionReport:
         i = self.first_index
         return None if i is None else float(self.times[i])
 
+    def _first(self) -> tuple[int, float] | None:
+        """(pair index, signed distance) of the first collision (the pair deepest below
+        its margin at the first colliding sample)."""
+        i = self.first_index
+        if i is None:
+            return None
+        cell = self.margin - self.cell_clearance[i]
+        own = self.self_margin - self.self_clearance[i]
+        if cell >= own:
+            return int(self.cell_nearest[i]), float(self.cell_clearance[i])
+        return int(self.self_nearest[i]), float(self.self_clearance[i])
+
     @property
     def first_pair(self) -> tuple[str, str] | None:
         """The pair of bodies of the first collision, or ``None`` when the path is free."""
-        i = self.first_index
-        return None if i is None else self.pairs[self.nearest[i]]
+        first = self._first()
+        return None if first is None else self.pairs[first[0]]
 
-    @property
-    def min_index(self) -> int:
-        """Index of the sample of smallest clearance."""
-        return int(np.argmin(self.clearance))
+    def nearest_approach(self, kind: str = "all") -> Approach:
+        """The smallest clearance over the path of ``kind`` "all", "self" or "cell" pairs:
+        (distance m, time s, pair); distance +inf and pair ``None`` if there is none."""
+        clearance, nearest = {
+            "all": (self.clearance, self.nearest),
+            "self": (self.self_clearance, self.self_nearest),
+            "cell": (self.cell_clearance, self.cell_nearest),
+        }[kind]
+        i = int(np.argmin(clearance))
+        k = int(nearest[i])
+        return Approach(float(clearance[i]), float(self.times[i]),
+                        self.pairs[k] if k >= 0 else None)
 
     @property
     def min_clearance(self) -> float:
-        """The smallest clearance over the path (m; negative: deepest penetration)."""
-        return float(self.clearance[self.min_index])
+        """The smallest clearance over the path and all pairs (m; negative: deepest
+        penetration)."""
+        return self.nearest_approach().distance
 
     @property
     def min_clearance_time(self) -> float:
         """When the smallest clearance occurs (s)."""
-        return float(self.times[self.min_index])
+        return self.nearest_approach().time
 
     @property
     def min_clearance_pair(self) -> tuple[str, str] | None:
         """The pair of bodies at the smallest clearance (``None`` if no pair is checked)."""
-        k = int(self.nearest[self.min_index])
-        return self.pairs[k] if k >= 0 else None
+        return self.nearest_approach().pair
 
     def raise_if_colliding(self) -> CollisionReport:
         """Raise `CollisionError` (time and pair of the first collision) if any sample
         collides; otherwise return the report."""
-        i = self.first_index
-        if i is not None:
+        first = self._first()
+        if first is not None:
+            k, distance = first
+            pair = self.pairs[k]
+            margin = self.margin if self.kinds[k] == "cell" else self.self_margin
             raise CollisionError(
-                "collision" if self.margin <= 0 else
-                f"closer than the {self.margin * 1e3:g} mm margin",
-                time=float(self.times[i]), pair=self.pairs[self.nearest[i]],
-                distance=float(self.clearance[i]), report=self)
+                "collision" if margin <= 0 else f"closer than the {margin * 1e3:g} mm margin",
+                time=self.first_time, pair=pair, distance=distance, report=self)
         return self
 
     def summary(self) -> str:
-        """One line: free or the first collision, and the smallest clearance."""
-        if self.min_clearance_pair is None:
-            return "no collision pair to check"
-        a, b = self.min_clearance_pair
-        head = "no collision" if not self.collides else \
-            f"first collision at t={self.first_time:.3f} s: {' and '.join(self.first_pair)}"
-        return (f"{head}; smallest clearance {self.min_clearance * 1e3:.1f} mm at "
-                f"t={self.min_clearance_time:.3f} s ({a} and {b})")
+        """One line: free or the first collision, and the smallest clearances."""
+        parts = ["no collision" if not self.collides else
+                 f"first collision at t={self.first_time:.3f} s: "
+                 f"{' and '.join(self.first_pair)}"]
+        for kind in ("cell", "self"):
+            a = self.nearest_approach(kind)
+            if a.pair is not None:
+                parts.append(f"smallest {kind} clearance {a.distance * 1e3:.1f} mm at "
+                             f"t={a.time:.3f} s ({a.pair[0]} and {a.pair[1]})")
+        return "; ".join(parts)
 
 
 def candidate_pairs(scene) -> tuple[tuple[str, str], ...]:
@@ -126,7 +178,8 @@ def candidate_pairs(scene) -> tuple[tuple[str, str], ...]:
                          for a, b in inspector.GetCollisionCandidates()}))
 
 
-def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0) -> CollisionReport:
+def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0,
+                     self_margin: float = 0.0) -> CollisionReport:
     """Signed distances of every collision candidate pair along the joint path q(t).
 
     Args:
@@ -135,7 +188,10 @@ def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0) -> Col
         q: joint positions at those times, (N, 6) rad, in the model's convention.
         allowed: body pairs whose contact the task needs, e.g. ``[("pen", "sheet")]``;
             they are neither collisions nor clearances. Names must be bodies of the scene.
-        margin: a sample collides when a checked pair is closer than this (m, ≥ 0).
+        margin: a sample collides when the arm or tool comes closer to the cell (sheet,
+            boxes) than this (m, ≥ 0).
+        self_margin: the same for two bodies of the arm and tool (m, ≥ 0; the shipped
+            models' links pass within 5 mm of each other by design, so keep it small).
 
     Returns:
         a `CollisionReport` (call ``.raise_if_colliding()`` to turn a collision into a
@@ -153,9 +209,8 @@ def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0) -> Col
     if arr.shape[0] != t.size:
         raise InputError("must have one row per time", name="q", value=np.asarray(arr.shape),
                          valid=f"shape ({t.size}, 6)")
-    margin = float(margin)
-    if not np.isfinite(margin) or margin < 0:
-        raise InputError("must be a distance ≥ 0 (m)", name="margin", value=margin)
+    margin = _distance(margin, "margin")
+    self_margin = _distance(self_margin, "self_margin")
     allowed_set = _allowed(scene, allowed)
 
     plant, scene_graph = scene.plant, scene.scene_graph
@@ -167,25 +222,38 @@ def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0) -> Col
 
     pairs = tuple(p for p in candidate_pairs(scene) if p not in allowed_set)
     index = {p: k for k, p in enumerate(pairs)}
-    by_ids: dict[tuple, int] = {}
+    cell_bodies = set(scene.cell_bodies)
+    # geometry pair -> (pair index, is a cell pair); allowed pairs -> index -1
+    by_ids: dict[tuple, tuple[int, int]] = {}
     for a, b in inspector.GetCollisionCandidates():
-        k = index.get(_pair(scene, inspector, a, b), -1)
-        by_ids[(a, b)] = by_ids[(b, a)] = k
+        pair = _pair(scene, inspector, a, b)
+        entry = (index.get(pair, -1), int(bool(cell_bodies.intersection(pair))))
+        by_ids[(a, b)] = by_ids[(b, a)] = entry
 
-    clearance = np.full(t.size, np.inf)
-    nearest = np.full(t.size, -1, dtype=int)
+    n = t.size
+    best = np.full((2, n), np.inf)        # row 0: self pairs, row 1: cell pairs
+    which = np.full((2, n), -1, dtype=int)
     positions = scene.plant_positions(arr)
-    for i in range(t.size):
+    for i in range(n):
         plant.SetPositions(plant_context, positions[i])
         query = port.Eval(sg_context)
-        best, best_k = np.inf, -1
         for r in query.ComputeSignedDistancePairwiseClosestPoints(np.inf):
-            k = by_ids[(r.id_A, r.id_B)]
-            if k >= 0 and r.distance < best:
-                best, best_k = r.distance, k
-        clearance[i], nearest[i] = best, best_k
-    return CollisionReport(times=t.copy(), clearance=clearance, nearest=nearest, pairs=pairs,
-                           allowed=tuple(sorted(allowed_set)), margin=margin)
+            k, cell = by_ids[(r.id_A, r.id_B)]
+            if k >= 0 and r.distance < best[cell, i]:
+                best[cell, i], which[cell, i] = r.distance, k
+    return CollisionReport(times=t.copy(), self_clearance=best[0], self_nearest=which[0],
+                           cell_clearance=best[1], cell_nearest=which[1], pairs=pairs,
+                           kinds=tuple("cell" if cell_bodies.intersection(p) else "self"
+                                       for p in pairs),
+                           allowed=tuple(sorted(allowed_set)), margin=margin,
+                           self_margin=self_margin)
+
+
+def _distance(value, name: str) -> float:
+    v = float(value)
+    if not np.isfinite(v) or v < 0:
+        raise InputError("must be a distance ≥ 0 (m)", name=name, value=v)
+    return v
 
 
 def _pair(scene, inspector, a, b) -> tuple[str, str]:
@@ -212,4 +280,4 @@ def _allowed(scene, allowed) -> set[tuple[str, str]]:
     return out
 
 
-__all__ = ["CollisionReport", "check_collisions", "candidate_pairs"]
+__all__ = ["Approach", "CollisionReport", "check_collisions", "candidate_pairs"]

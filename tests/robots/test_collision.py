@@ -1,0 +1,222 @@
+"""Collision checking along joint paths (planner.robots.collision) against closed forms:
+the TCP height from the DH model (not SceneGraph) gives the expected contact time and the
+clearance to a box's top face."""
+
+import functools
+
+import numpy as np
+import pytest
+
+from planner import robots
+from planner.errors import CollisionError, InputError, KinematicsError
+from planner.robots.collision import candidate_pairs, check_collisions
+from planner.viz.scene import CellBox, Pen, Sheet, build_scene, translation
+
+FANUC, ABB = "fanuc_lrmate200ic", "abb_irb120"
+BOX_TOP = 0.10  # m, top face of the block under the arm
+BLOCK = CellBox.at("block", (0.20, 0.20, 0.10), (0.45, 0.0, 0.05))
+DT = 1e-3       # s
+
+
+@functools.cache
+def robot(name):
+    return robots.load(name)
+
+
+def descent(name, tcp, z_start, z_end, duration=1.0):
+    """Joint path that moves the TCP straight down at x = 0.45 m, tool z pointing down
+    (-z of the base), from z_start to z_end (m) at constant speed, by the analytic IK
+    (branch 0). Returns (t, q, z(t))."""
+    r = robot(name).with_tcp(tcp)
+    t = np.arange(0.0, duration + DT / 2, DT)
+    z = z_start + (z_end - z_start) * t / duration
+    X = np.tile(np.diag([1.0, -1.0, -1.0, 1.0]), (t.size, 1, 1))
+    X[:, 0, 3] = 0.45
+    X[:, 2, 3] = z
+    q = r.ik(X, q_ref=r.ik(X[0])[0])[:, 0]    # joint 6 kept on one side of ±π
+    assert not np.isnan(q).any() and r.within_limits(q).all()
+    assert np.abs(np.diff(q, axis=0)).max() < 0.01  # one continuous branch
+    return t, q, z
+
+
+@pytest.mark.parametrize("name", [FANUC, ABB])
+@pytest.mark.parametrize("with_pen", [True, False], ids=["pen", "flange"])
+def test_descent_into_a_box_collides_when_the_tcp_reaches_its_top(name, with_pen):
+    # With the tool pointing straight down, the lowest point of the arm is the TCP: the
+    # pen's flat tip, or the flange face (tool0) without a pen. Contact when z(t) = top.
+    pen = Pen(length=0.12) if with_pen else None
+    scene = build_scene(name, tool=pen, boxes=[BLOCK])
+    t, q, z = descent(name, scene.X_FT, 0.30, 0.05)
+    report = check_collisions(scene, t, q)
+    t_contact = (0.30 - BOX_TOP) / 0.25
+    assert report.collides
+    assert t_contact <= report.first_time <= t_contact + 1.5 * DT
+    assert report.first_pair == tuple(sorted(("block", "pen" if with_pen else "link_6")))
+    # The clearance is the TCP height above the top face while the TCP is the nearest
+    # point (the last 5 cm), and minus the depth once it is in (box-cylinder penetration).
+    near = (z - BOX_TOP < 0.05) & (z - BOX_TOP > -0.01)
+    np.testing.assert_allclose(report.cell_clearance[near], z[near] - BOX_TOP, atol=1e-6)
+    with pytest.raises(CollisionError) as caught:
+        report.raise_if_colliding()
+    err = caught.value
+    assert isinstance(err, KinematicsError)
+    assert err.time == report.first_time and err.pair == report.first_pair
+    assert err.distance < 0 and err.report is report
+    assert "block" in str(err) and "t=0.80" in str(err)
+
+
+def test_a_free_descent_reports_its_smallest_clearance_and_where():
+    scene = build_scene(FANUC, tool=Pen(length=0.12), boxes=[BLOCK])
+    t, q, z = descent(FANUC, scene.X_FT, 0.30, 0.13)
+    report = check_collisions(scene, t, q)
+    assert not report.collides and report.first_time is None and report.first_pair is None
+    assert report.raise_if_colliding() is report
+    cell = report.nearest_approach("cell")
+    np.testing.assert_allclose(cell.distance, 0.03, atol=1e-9)
+    assert cell.time == pytest.approx(1.0) and cell.pair == ("block", "pen")
+    # the smallest clearance overall is the arm's own (link_2 and link_4 pass 4.6 mm
+    # apart by design, at every pose of this path)
+    assert report.min_clearance == report.nearest_approach("self").distance < 0.03
+    assert report.kinds[report.pairs.index(("block", "pen"))] == "cell"
+    assert report.kinds[report.pairs.index(("link_2", "link_4"))] == "self"
+    assert "no collision" in report.summary()
+    assert "smallest cell clearance 30.0 mm" in report.summary()
+
+
+def test_margin_turns_a_near_miss_into_a_collision():
+    scene = build_scene(FANUC, tool=Pen(length=0.12), boxes=[BLOCK])
+    t, q, z = descent(FANUC, scene.X_FT, 0.30, 0.13)
+    report = check_collisions(scene, t, q, margin=0.05)
+    assert report.collides
+    # the first sample closer than 5 cm: z < 0.15
+    assert report.first_time == pytest.approx(t[np.argmax(z - BOX_TOP < 0.05)])
+    assert report.first_pair == ("block", "pen")
+    with pytest.raises(CollisionError, match="50 mm margin"):
+        report.raise_if_colliding()
+    # the self margin is separate: 5 mm catches the arm's own 4.6 mm, from the start
+    own = check_collisions(scene, t, q, self_margin=0.005)
+    assert own.first_index == 0 and own.first_pair == ("link_2", "link_4")
+
+
+def test_a_box_beside_the_arm_is_cleared_at_the_closed_form_distance():
+    # A wall at y = -0.30 m; the arm rotates about J1 only, its flange disc on the
+    # x axis at the zero pose. Independent clearance: the disc of link_6 (radius 0.02 m,
+    # axis along x at the DH flange point) swept by q1, nearest face y = -0.30.
+    scene = build_scene(FANUC, boxes=[CellBox.at("wall", (1.0, 0.10, 1.0), (0.3, -0.35, 0.5))])
+    t = np.linspace(0.0, 1.0, 201)
+    q = np.zeros((t.size, 6))
+    q[:, 0] = -0.5 * t     # rotate towards the wall
+    report = check_collisions(scene, t, q)
+    assert not report.collides
+    p_BF = robot(FANUC).fk(q)[:, :3, 3]          # flange centre (DH), m
+    # The flange disc of link_6: radius 0.02 m about the flange axis, which points along
+    # (cos q1, sin q1, 0); its point nearest the wall is p_BF - 0.02 cos(q1) e_y.
+    disc_y = p_BF[:, 1] - 0.02 * np.cos(q[:, 0])
+    cell = report.nearest_approach("cell")
+    assert cell.pair[1] == "wall" and cell.time == 1.0
+    # no point of the arm is nearer than the disc's point (an upper bound on clearance)
+    assert np.all(report.cell_clearance <= disc_y + 0.30 + 1e-9)
+    for i in np.flatnonzero(report.cell_nearest == report.pairs.index(("link_6", "wall"))):
+        assert report.cell_clearance[i] == pytest.approx(disc_y[i] + 0.30, abs=1e-6)
+
+
+@pytest.mark.parametrize("name, q, pairs", [
+    (ABB, [0, np.radians(90), np.radians(50), 0, 0, 0], {("base_link", "link_5")}),
+    (ABB, [0, np.radians(60), np.radians(70), 0, 0, 0], {("link_1", "link_5")}),
+    (FANUC, [1.02, 1.61, -0.76, 0.83, -0.36, 1.44], {("base_link", "link_5")}),
+], ids=["abb-wrist-in-base", "abb-wrist-in-turret", "fanuc-wrist-in-base"])
+def test_a_folded_pose_collides_with_itself(name, q, pairs):
+    scene = build_scene(name)
+    assert robot(name).within_limits(np.array(q))
+    folded = check_collisions(scene, [0.0], [q])
+    assert folded.collides and folded.first_pair in pairs
+    assert not check_collisions(scene, [0.0], [np.zeros(6)]).collides
+
+
+def test_a_path_folding_the_arm_collides_at_its_first_colliding_sample():
+    scene = build_scene(ABB)
+    t = np.linspace(0.0, 2.0, 401)
+    q = np.zeros((t.size, 6))
+    q[:, 1] = np.radians(90) * t / 2
+    q[:, 2] = np.radians(50) * t / 2
+    report = check_collisions(scene, t, q)
+    i = report.first_index
+    assert i is not None and i > 0
+    # every sample before is free, the one found collides on its own
+    assert not check_collisions(scene, t[:i], q[:i]).collides
+    assert check_collisions(scene, t[i:i + 1], q[i:i + 1]).collides
+
+
+def test_adjacent_and_welded_pairs_are_filtered_and_nothing_else():
+    scene = build_scene(FANUC, tool=Pen(), sheet=Sheet(X_WS=translation([0.45, 0, 0.1])),
+                        boxes=[BLOCK])
+    pairs = set(candidate_pairs(scene))
+    links = [f"link_{i}" for i in range(1, 7)]
+    chain = ["base_link", *links]
+    for a, b in zip(chain[:-1], chain[1:], strict=True):
+        assert tuple(sorted((a, b))) not in pairs              # adjacent: filtered
+    assert ("link_6", "pen") not in pairs                      # tool on its flange
+    assert ("base_link", "block") not in pairs                 # all welded to the world
+    assert ("block", "sheet") not in pairs
+    assert ("pen", "sheet") in pairs and ("block", "pen") in pairs   # not silently dropped
+    assert ("link_1", "link_3") in pairs and ("base_link", "link_5") in pairs
+
+
+def test_contact_is_ignored_only_for_the_declared_pairs():
+    # The pen presses 1 mm into the sheet, which lies on the block 0.5 mm above its top.
+    sheet = Sheet(X_WS=translation([0.45, 0.0, BOX_TOP + 0.0025]), thickness=0.002)
+    scene = build_scene(FANUC, tool=Pen(length=0.12), sheet=sheet, boxes=[BLOCK])
+    t, q, z = descent(FANUC, scene.X_FT, 0.20, BOX_TOP + 0.0015, duration=0.2)
+    plain = check_collisions(scene, t, q)
+    assert plain.collides and plain.first_pair == ("pen", "sheet")
+    allowed = check_collisions(scene, t, q, allowed=[("sheet", "pen")])
+    assert not allowed.collides
+    assert allowed.allowed == (("pen", "sheet"),)
+    assert ("pen", "sheet") not in allowed.pairs
+    # the pen tip is 1.5 mm above the block's top
+    assert allowed.min_clearance_pair == ("block", "pen")
+    assert allowed.min_clearance == pytest.approx(0.0015, abs=1e-6)
+    # allowing another pair does not hide the pen on the sheet
+    other = check_collisions(scene, t, q, allowed=[("block", "pen")])
+    assert other.collides and other.first_pair == ("pen", "sheet")
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(allowed=[("pen", "paper")]), "not a body"),
+    (dict(allowed=["pen"]), "two body names"),
+    (dict(margin=-0.001), "margin"),
+    (dict(margin=float("nan")), "margin"),
+], ids=["unknown-body", "not-a-pair", "negative-margin", "nan-margin"])
+def test_bad_options_are_input_errors(kwargs, match):
+    scene = build_scene(FANUC, tool=Pen())
+    with pytest.raises(InputError, match=match):
+        check_collisions(scene, [0.0], [np.zeros(6)], **kwargs)
+
+
+@pytest.mark.parametrize("times, q, match", [
+    ([0.0, 1.0], np.zeros((3, 6)), "one row per time"),
+    ([], np.zeros((0, 6)), "non-empty"),
+    ([0.0], np.zeros((1, 5)), "shape"),
+    ([float("nan")], np.zeros((1, 6)), "finite"),
+    ([0.0], [[0, 0, np.inf, 0, 0, 0]], "finite"),
+], ids=["rows", "empty", "five-joints", "nan-time", "inf-joint"])
+def test_bad_paths_are_input_errors(times, q, match):
+    scene = build_scene(FANUC)
+    with pytest.raises(InputError, match=match):
+        check_collisions(scene, times, q)
+
+
+def test_a_thousand_samples_agree_with_one_sample_at_a_time():
+    # The batched loop reuses one context: its per-sample clearances equal fresh checks.
+    rng = np.random.default_rng(7)
+    r = robot(ABB)
+    lower, upper = r.joint_limits
+    q = rng.uniform(lower, upper, size=(1000, 6))
+    scene = build_scene(ABB, tool=Pen(), boxes=[BLOCK])
+    t = np.arange(1000) * 0.01
+    report = check_collisions(scene, t, q)
+    assert report.clearance.shape == (1000,) and np.isfinite(report.clearance).all()
+    for i in rng.choice(1000, size=10, replace=False):
+        single = check_collisions(scene, t[i:i + 1], q[i:i + 1])
+        assert single.clearance[0] == report.clearance[i]
+        assert single.min_clearance_pair == report.pairs[report.nearest[i]]
