@@ -16,6 +16,7 @@ Units: s, m, rad.
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import tempfile
@@ -214,7 +215,10 @@ def preview_html(robot_name, times, q, *, path_points=None, via_points=None,
         _draw(meshcat, robot_name, path, tool=tool, sheet=sheet, boxes=boxes, fps=fps)
         html = meshcat.StaticHtml()
     finally:
+        # Stop the server now: the diagram and the visualizer hold references to it
+        # through pybind11 keep-alive links, which only a collection releases.
         del meshcat
+        gc.collect()
     marker = "</body>"
     at = html.rfind(marker)
     if at < 0:

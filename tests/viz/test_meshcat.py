@@ -1,0 +1,160 @@
+"""MeshCat previews (planner.viz.meshcat): one self-contained file, what it holds, and a
+server that listens on localhost only. No test opens a network connection."""
+
+import base64
+import io
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.errors import InputError
+from planner.viz import meshcat as preview
+from planner.viz.scene import CellBox, Pen, Sheet, translation
+
+FANUC = "fanuc_lrmate200ic"
+
+
+def short_path(duration=2.0, n=201):
+    t = np.linspace(0.0, duration, n)
+    q = np.zeros((n, 6))
+    q[:, 0] = 0.6 * np.sin(np.pi * t / duration)
+    q[:, 4] = -1.2
+    return t, q
+
+
+def commands(html: str) -> bytes:
+    """The scene commands inlined in the file (msgpack bytes, base64 in data URLs)."""
+    chunks = re.findall(r'fetch\("data:application/octet-binary;base64,([^"]*)"\)', html)
+    assert chunks
+    return b"".join(base64.b64decode(c) for c in chunks)
+
+
+def listeners(port: int) -> list[str]:
+    """Local addresses (hex, as in /proc/net/tcp*) listening on ``port``."""
+    out = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            fields = line.split()
+            address, hex_port = fields[1].rsplit(":", 1)
+            if int(hex_port, 16) == port and fields[3] == "0A":   # 0A: LISTEN
+                out.append(address)
+    return out
+
+
+LOOPBACK = {"0100007F", "00000000000000000000000001000000"}   # 127.0.0.1, ::1
+
+
+def test_preview_file_is_self_contained_and_holds_the_scene(tmp_path):
+    t, q = short_path()
+    out = tmp_path / "preview.html"
+    pts = np.column_stack([0.4 + 0.1 * t, 0.1 * t, 0.2 + 0 * t])
+    written = preview.write_preview_html(
+        out, FANUC, t, q, path_points=pts, via_points=pts[::50],
+        via_labels=["primitive", "transition", "primitive", "transition", "lift"],
+        sheet=Sheet(X_WS=translation([0.45, 0, 0.1])),
+        boxes=[CellBox.at("table", (0.6, 0.8, 0.05), (0.45, 0, 0.05))], tool=Pen())
+    assert written == out
+    html = out.read_text(encoding="utf-8")
+    assert [p.name for p in tmp_path.iterdir()] == ["preview.html"]   # no temp file left
+    # nothing to fetch: no external scripts, styles or images
+    assert not re.search(r'<script[^>]+src=', html)
+    assert not re.search(r'<link[^>]+href=["\']https?:', html)
+    assert "URLSearchParams" in html                                   # ?t= seek
+    blob = commands(html)
+    for name in (b"/planner/path", b"/planner/via/primitive/0", b"/planner/via/transition/1",
+                 b"/planner/via/lift/4", b"link_2", b"pen", b"sheet", b"table",
+                 b"animation"):
+        assert name in blob, name
+
+
+def test_existing_files_are_replaced_only_with_force(tmp_path):
+    t, q = short_path(0.5, 11)
+    out = tmp_path / "preview.html"
+    out.write_text("keep")
+    with pytest.raises(InputError, match="exists"):
+        preview.write_preview_html(out, FANUC, t, q)
+    assert out.read_text() == "keep"
+    preview.write_preview_html(out, FANUC, t, q, force=True)
+    assert out.read_text(encoding="utf-8").startswith("<")
+    with pytest.raises(InputError, match="folder"):
+        preview.write_preview_html(tmp_path / "missing" / "p.html", FANUC, t, q)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(times=[0.0, 0.1, 0.1]), "increase strictly"),
+    (dict(q=np.zeros((3, 5))), "shape"),
+    (dict(q=np.zeros((2, 6))), "one row per time"),
+    (dict(path_points=np.zeros((3, 2))), "path_points"),
+    (dict(via_points=np.zeros((2, 3)), via_labels=["a"]), "one label per via point"),
+    (dict(via_labels=["a"]), "without via_points"),
+    (dict(fps=0), "fps"),
+], ids=["times", "q-shape", "q-rows", "path-shape", "labels", "labels-alone", "fps"])
+def test_bad_inputs_are_input_errors(tmp_path, kwargs, match):
+    args = dict(times=[0.0, 0.1, 0.2], q=np.zeros((3, 6)))
+    args.update(kwargs)
+    with pytest.raises(InputError, match=match):
+        preview.write_preview_html(tmp_path / "p.html", FANUC, args.pop("times"),
+                                   args.pop("q"), **args)
+    assert not (tmp_path / "p.html").exists()
+
+
+def test_label_colours():
+    colours = preview.label_colours(["transition", "lift", "primitive", "lift", "pause"])
+    assert list(colours) == ["transition", "lift", "primitive", "pause"]
+    assert colours["primitive"] == preview.LABEL_RGBA["primitive"]
+    assert colours["transition"] == preview.LABEL_RGBA["transition"]
+    assert colours["lift"] == preview.PALETTE[0] and colours["pause"] == preview.PALETTE[1]
+    assert len(set(colours.values())) == 4
+
+
+def test_the_server_listens_on_localhost_only_and_stops_after_writing(tmp_path, monkeypatch):
+    meshcat = preview._new_meshcat()
+    url = meshcat.web_url()
+    assert url.startswith("http://localhost:")
+    port = int(url.rsplit(":", 1)[1])
+    found = listeners(port)
+    if not Path("/proc/net/tcp").exists():
+        pytest.skip("no /proc/net/tcp to inspect listening sockets")
+    assert found and set(found) <= LOOPBACK, found
+    del meshcat
+    assert listeners(port) == []
+    used = []
+    real = preview._new_meshcat
+
+    def spy(port=None):
+        server = real(port)
+        used.append(server.port())
+        assert set(listeners(server.port())) <= LOOPBACK
+        return server
+
+    monkeypatch.setattr(preview, "_new_meshcat", spy)
+    t, q = short_path(0.5, 11)
+    preview.write_preview_html(tmp_path / "p.html", FANUC, t, q)
+    assert len(used) == 1 and listeners(used[0]) == []
+
+
+def test_serve_preview_prints_a_localhost_url():
+    t, q = short_path(1.0, 51)
+    out = io.StringIO()
+    live = preview.serve_preview(FANUC, t, q, block=False, out=out)
+    assert live.url.startswith("http://localhost:") and live.url in out.getvalue()
+    assert live.duration == pytest.approx(1.0)
+    port = int(live.url.rsplit(":", 1)[1])
+    if Path("/proc/net/tcp").exists():
+        assert set(listeners(port)) <= LOOPBACK
+    del live
+
+
+def test_serve_preview_blocks_until_interrupted(monkeypatch):
+    calls = []
+    monkeypatch.setattr(preview, "_wait_for_interrupt", lambda: calls.append(1))
+    t, q = short_path(0.5, 11)
+    out = io.StringIO()
+    preview.serve_preview(FANUC, t, q, out=out)
+    assert calls == [1] and "Ctrl-C" in out.getvalue()

@@ -1,0 +1,155 @@
+"""The cell diagram (planner.viz.scene): bodies, frames against the DH model, geometry that
+contains what is drawn, and input errors."""
+
+import functools
+
+import numpy as np
+import pytest
+from pydrake.geometry import Box, Cylinder, Role
+
+from planner import robots
+from planner.errors import InputError
+from planner.viz.scene import CellBox, Pen, Sheet, build_scene, translation
+
+FANUC, ABB = "fanuc_lrmate200ic", "abb_irb120"
+
+
+@functools.cache
+def robot(name):
+    return robots.load(name)
+
+
+def query(scene, q=np.zeros(6)):
+    context = scene.diagram.CreateDefaultContext()
+    scene.plant.SetPositions(scene.plant.GetMyContextFromRoot(context), scene.positions(q))
+    sg_context = scene.scene_graph.GetMyContextFromRoot(context)
+    return scene.scene_graph.get_query_output_port().Eval(sg_context), context
+
+
+def test_bodies_and_names():
+    scene = build_scene(FANUC, tool=Pen(length=0.1),
+                        sheet=Sheet(X_WS=translation([0.45, 0, 0.1])),
+                        boxes=[CellBox.at("table", (0.6, 0.8, 0.05), (0.45, 0, 0.05))])
+    assert scene.robot_name == FANUC
+    assert scene.robot_bodies == ("base_link", *(f"link_{i}" for i in range(1, 7)))
+    assert scene.tool_body == "pen" and scene.cell_bodies == ("sheet", "table")
+    assert scene.body_names[-3:] == ("pen", "sheet", "table")
+    assert scene.joint_names == robot(FANUC).joint_names
+    np.testing.assert_array_equal(scene.X_FT, translation([0, 0, 0.1]))
+    bare = build_scene(ABB)
+    assert bare.tool_body is None and bare.cell_bodies == () and bare.cell_instance is None
+    np.testing.assert_array_equal(bare.X_FT, np.eye(4))
+
+
+@pytest.mark.parametrize("name", [FANUC, ABB])
+def test_the_scene_plant_places_the_tcp_where_the_dh_model_does(name):
+    # Joint order of the scene's plant (by DH joint names) against the Robot's DH product.
+    pen = Pen(length=0.13)
+    scene = build_scene(name, tool=pen)
+    r = robot(name).with_tcp(pen.X_FT)
+    rng = np.random.default_rng(3)
+    lower, upper = r.joint_limits
+    for q in rng.uniform(lower, upper, size=(5, 6)):
+        _, context = query(scene, q)
+        plant_context = scene.plant.GetMyContextFromRoot(context)
+        X_WP = scene.plant.EvalBodyPoseInWorld(plant_context,
+                                               scene.plant.GetBodyByName("pen"))
+        p_tip = X_WP.multiply([0.0, 0.0, pen.length / 2])   # the pen body is at its middle
+        np.testing.assert_allclose(p_tip, r.fk(q)[:3, 3], atol=1e-12)
+
+
+def _shape_points(shape):
+    if isinstance(shape, Box):
+        h = np.array([shape.width(), shape.depth(), shape.height()]) / 2
+        return np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h
+    assert isinstance(shape, Cylinder), shape
+    r, half = shape.radius(), shape.length() / 2
+    a = np.linspace(0, 2 * np.pi, 32, endpoint=False)
+    return np.array([[r * np.cos(x), r * np.sin(x), z] for x in a for z in (-half, half)])
+
+
+@pytest.mark.parametrize("name", [FANUC, ABB])
+def test_collision_shapes_contain_every_visual_shape(name):
+    # Conservative collision geometry: every corner (box) or rim point (cylinder) of each
+    # drawn shape lies inside its own link's collision shapes (signed distance <= 0).
+    scene = build_scene(name)
+    q_obj, _ = query(scene)
+    inspector = q_obj.inspector()
+    checked = 0
+    for body_name in scene.robot_bodies:
+        body = scene.plant.GetBodyByName(body_name)
+        frame = scene.plant.GetBodyFrameIdOrThrow(body.index())
+        own = set(inspector.GetGeometries(frame, Role.kProximity))
+        assert own, body_name
+        for g in inspector.GetGeometries(frame, Role.kIllustration):
+            X_WG = q_obj.GetPoseInWorld(g)
+            for p in _shape_points(inspector.GetShape(g)):
+                d = min(r.distance for r in
+                        q_obj.ComputeSignedDistanceToPoint(X_WG.multiply(p), 1.0)
+                        if r.id_G in own)
+                assert d <= 1e-9, (body_name, inspector.GetShape(g), p)
+                checked += 1
+    assert checked > 200
+
+
+@pytest.mark.parametrize("name, colour", [(FANUC, (1.0, 0.78, 0.0)), (ABB, (0.93, 0.93, 0.92))])
+def test_arm_colours(name, colour):
+    scene = build_scene(name)
+    inspector = scene.scene_graph.model_inspector()
+    frame = scene.plant.GetBodyFrameIdOrThrow(scene.plant.GetBodyByName("link_2").index())
+    rgba = [inspector.GetIllustrationProperties(g).GetProperty("phong", "diffuse")
+            for g in inspector.GetGeometries(frame, Role.kIllustration)]
+    assert rgba and all(np.allclose([c.r(), c.g(), c.b()], colour) for c in rgba)
+
+
+def test_the_sheet_top_face_is_the_writing_plane():
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])   # 90° about z
+    X_WS = np.eye(4)
+    X_WS[:3, :3] = R
+    X_WS[:3, 3] = [0.4, 0.1, 0.2]
+    sheet = Sheet(X_WS=X_WS, size=(0.30, 0.20), thickness=0.004)
+    scene = build_scene(ABB, sheet=sheet)
+    q_obj, _ = query(scene)
+    # 1 cm above the sheet's centre: 1 cm; past the sheet's width (along S x = W y):
+    # outside by 0.05 m sideways
+    d_above = q_obj.ComputeSignedDistanceToPoint(np.array([0.4, 0.1, 0.21]), 1.0)
+    sheet_id = next(r.id_G for r in d_above
+                    if scene.plant.GetBodyFromFrameId(q_obj.inspector().GetFrameId(r.id_G))
+                    .name() == "sheet")
+    by_id = {r.id_G: r.distance for r in d_above}
+    assert by_id[sheet_id] == pytest.approx(0.01, abs=1e-12)
+    side = {r.id_G: r.distance for r in
+            q_obj.ComputeSignedDistanceToPoint(np.array([0.4, 0.1 + 0.20, 0.198]), 1.0)}
+    assert side[sheet_id] == pytest.approx(0.05, abs=1e-12)
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: build_scene("kuka_kr6"), "no such robot model"),
+    (lambda: build_scene(FANUC, boxes=[CellBox.at("link_2", (1, 1, 1), (0, 0, -1))]),
+     "clashes"),
+    (lambda: build_scene(FANUC, tool=Pen(), boxes=[CellBox.at("pen", (1, 1, 1), (0, 0, -1))]),
+     "clashes"),
+    (lambda: build_scene(FANUC, boxes=[CellBox.at("a", (1, 1, 1), (0, 0, -1))] * 2),
+     "clashes"),
+    (lambda: build_scene(FANUC, sheet=Sheet(X_WS=translation([0.4, 0, 0])),
+                         boxes=[CellBox.at("sheet", (1, 1, 1), (0, 0, -1))]), "clashes"),
+    (lambda: build_scene(FANUC, tool="pen"), "Pen"),
+    (lambda: build_scene(FANUC, boxes=[(1, 1, 1)]), "CellBox"),
+    (lambda: Pen(length=0), "positive"),
+    (lambda: Pen(radius=-1e-3), "positive"),
+    (lambda: Pen(rgba=(1, 0, 0)), "4 numbers"),
+    (lambda: Sheet(X_WS=np.diag([1, 1, 2, 1])), "rigid"),
+    (lambda: Sheet(X_WS=np.eye(3)), "4×4"),
+    (lambda: Sheet(X_WS=np.eye(4), size=(0.2,)), "width, height"),
+    (lambda: Sheet(X_WS=np.eye(4), thickness=0), "positive"),
+    (lambda: CellBox.at("", (1, 1, 1), (0, 0, 0)), "non-empty name"),
+    (lambda: CellBox.at("b", (1, 0, 1), (0, 0, 0)), "positive"),
+    (lambda: CellBox.at("b", (1, 1), (0, 0, 0)), "3 lengths"),
+    (lambda: CellBox.at("b", (1, 1, 1), (0, np.nan, 0)), "finite"),
+], ids=["robot", "box-named-link", "box-named-pen", "duplicate-box", "box-named-sheet",
+        "tool-type", "box-type", "pen-length", "pen-radius", "pen-rgba", "not-rigid",
+        "not-4x4", "sheet-size", "sheet-thickness", "box-name", "box-size", "box-size-3",
+        "box-nan"])
+def test_bad_scenes_are_input_errors(make, match):
+    with pytest.raises(InputError, match=match):
+        make()
