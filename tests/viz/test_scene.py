@@ -19,7 +19,7 @@ def robot(name):
     return robots.load(name)
 
 
-def query(scene, q=np.zeros(6)):
+def query(scene, q=(0.0,) * 6):
     context = scene.diagram.CreateDefaultContext()
     scene.plant.SetPositions(scene.plant.GetMyContextFromRoot(context), scene.positions(q))
     sg_context = scene.scene_graph.GetMyContextFromRoot(context)
