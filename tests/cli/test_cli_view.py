@@ -1,0 +1,67 @@
+"""``planner view``: the HTML equals the library call's, serving stays on localhost, errors
+become exit codes."""
+
+import importlib.util
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from planner.cli import main
+from planner.viz import meshcat as preview
+from planner.viz.view import view_build
+
+_spec = importlib.util.spec_from_file_location(
+    "_build_folder", Path(__file__).resolve().parents[1] / "viz" / "_build_folder.py")
+_build_folder = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_build_folder)
+make_build = _build_folder.make_build
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_help_lists_the_command():
+    result = run("--help")
+    assert result.exit_code == 0 and "view" in result.output
+
+
+def test_html_output_equals_the_library_call(tmp_path):
+    make_build(tmp_path / "build")
+    out = tmp_path / "preview.html"
+    result = run("view", tmp_path / "build", "--html", out)
+    assert result.exit_code == 0, result.output
+    assert "fanuc_lrmate200ic, 101 joint samples over 1.000 s" in result.output
+    assert f"wrote {out}" in result.output
+    expected = view_build(tmp_path / "build", html=tmp_path / "library.html")
+    assert out.read_bytes() == expected.read_bytes()
+
+
+def test_existing_html_needs_force(tmp_path):
+    make_build(tmp_path / "build")
+    out = tmp_path / "preview.html"
+    out.write_text("keep")
+    result = run("view", tmp_path / "build", "--html", out)
+    assert result.exit_code == 2 and "exists" in result.output
+    assert out.read_text() == "keep"
+    assert run("view", tmp_path / "build", "--html", out, "--force").exit_code == 0
+    assert out.read_text(encoding="utf-8") != "keep"
+
+
+def test_serving_prints_a_localhost_url_and_stops_on_ctrl_c(tmp_path, monkeypatch):
+    make_build(tmp_path)
+    monkeypatch.setattr(preview, "_wait_for_interrupt", lambda: None)
+    result = run("view", tmp_path)
+    assert result.exit_code == 0, result.output
+    assert "served at http://localhost:" in result.output and "stopped" in result.output
+
+
+def test_errors_become_exit_codes(tmp_path):
+    result = run("view", tmp_path)
+    assert result.exit_code == 2 and "report.json is missing" in result.output
+    make_build(tmp_path)
+    (tmp_path / "joints.csv").write_text("t,q1\n0,0\n")
+    result = run("view", tmp_path, "--html", tmp_path / "p.html")
+    assert result.exit_code == 2 and "joints.csv" in result.output
+    result = run("view", tmp_path, "--html", tmp_path / "p.html", "--port", "7010")
+    assert result.exit_code == 2 and "--port" in result.output
