@@ -186,7 +186,10 @@ def test_contact_is_ignored_only_for_the_declared_pairs():
     (dict(allowed=["pen"]), "two body names"),
     (dict(margin=-0.001), "margin"),
     (dict(margin=float("nan")), "margin"),
-], ids=["unknown-body", "not-a-pair", "negative-margin", "nan-margin"])
+    (dict(margin=0.01, max_distance=0.01), "max_distance"),
+    (dict(max_distance=float("nan")), "max_distance"),
+], ids=["unknown-body", "not-a-pair", "negative-margin", "nan-margin", "max-distance",
+        "nan-max-distance"])
 def test_bad_options_are_input_errors(kwargs, match):
     scene = build_scene(FANUC, tool=Pen())
     with pytest.raises(InputError, match=match):
@@ -220,3 +223,15 @@ def test_a_thousand_samples_agree_with_one_sample_at_a_time():
         single = check_collisions(scene, t[i:i + 1], q[i:i + 1])
         assert single.clearance[0] == report.clearance[i]
         assert single.min_clearance_pair == report.pairs[report.nearest[i]]
+
+
+def test_max_distance_only_drops_the_far_pairs():
+    scene = build_scene(FANUC, tool=Pen(length=0.12), boxes=[BLOCK])
+    t, q, z = descent(FANUC, scene.X_FT, 0.30, 0.05)
+    full = check_collisions(scene, t, q, margin=0.002)
+    near = check_collisions(scene, t, q, margin=0.002, max_distance=0.02)
+    assert near.first_index == full.first_index and near.first_pair == full.first_pair
+    close = full.cell_clearance < 0.02
+    np.testing.assert_array_equal(near.cell_clearance[close], full.cell_clearance[close])
+    assert np.all(np.isinf(near.cell_clearance[~close]))
+    assert near.nearest_approach("cell") == full.nearest_approach("cell")
