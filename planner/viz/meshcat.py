@@ -40,8 +40,8 @@ FPS = 30.0
 #: Via-point sphere radius, m.
 VIA_RADIUS = 0.004
 #: Default camera: position and target in the world (= robot base) frame, m.
-CAMERA_POSITION = (1.0, -1.15, 0.75)
-CAMERA_TARGET = (0.25, 0.0, 0.30)
+CAMERA_POSITION = (0.95, -0.95, 0.70)
+CAMERA_TARGET = (0.30, 0.0, 0.25)
 
 _SEEK_SCRIPT = """
 <script>
@@ -160,6 +160,7 @@ def _draw(meshcat, robot_name, path: _Path, *, tool, sheet, boxes, fps: float):
                         extend=add_visualizer)
     visualizer = holder["vis"]
     meshcat.SetProperty("/Axes", "visible", False)
+    meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetCameraPose(np.array(CAMERA_POSITION), np.array(CAMERA_TARGET))
     if path.path_points is not None:
         meshcat.SetLine("/planner/path", np.asfortranarray(path.path_points.T), 2.0,

@@ -82,6 +82,7 @@ def shots(tmp_path_factory):
     empty = folder / "empty.html"
     server = preview._new_meshcat()
     server.SetProperty("/Axes", "visible", False)
+    server.SetProperty("/Grid", "visible", False)
     server.SetCameraPose(np.array(preview.CAMERA_POSITION), np.array(preview.CAMERA_TARGET))
     empty.write_text(server.StaticHtml(), encoding="utf-8")
     del server
