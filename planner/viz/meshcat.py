@@ -220,8 +220,12 @@ def preview_html(robot_name, times, q, *, path_points=None, via_points=None,
         # through pybind11 keep-alive links, which only a collection releases.
         del meshcat
         gc.collect()
-    marker = "</body>"
-    at = html.rfind(marker)
+    return _add_seek(html)
+
+
+def _add_seek(html: str) -> str:
+    """Meshcat's static HTML with the ``?t=`` script before its ``</body>``."""
+    at = html.rfind("</body>")
     if at < 0:
         raise PlannerError("Meshcat's static HTML has no </body>; cannot add the time seek")
     return html[:at] + _SEEK_SCRIPT + html[at:]

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.errors import InputError
+from planner.errors import InputError, PlannerError
 from planner.viz import meshcat as preview
 from planner.viz.scene import CellBox, Pen, Sheet, translation
 
@@ -94,7 +94,9 @@ def test_existing_files_are_replaced_only_with_force(tmp_path):
     (dict(via_points=np.zeros((2, 3)), via_labels=["a"]), "one label per via point"),
     (dict(via_labels=["a"]), "without via_points"),
     (dict(fps=0), "fps"),
-], ids=["times", "q-shape", "q-rows", "path-shape", "labels", "labels-alone", "fps"])
+    (dict(times=[], q=np.zeros((0, 6))), "non-empty"),
+], ids=["times", "q-shape", "q-rows", "path-shape", "labels", "labels-alone", "fps",
+        "no-samples"])
 def test_bad_inputs_are_input_errors(tmp_path, kwargs, match):
     args = dict(times=[0.0, 0.1, 0.2], q=np.zeros((3, 6)))
     args.update(kwargs)
@@ -102,6 +104,12 @@ def test_bad_inputs_are_input_errors(tmp_path, kwargs, match):
         preview.write_preview_html(tmp_path / "p.html", FANUC, args.pop("times"),
                                    args.pop("q"), **args)
     assert not (tmp_path / "p.html").exists()
+
+
+def test_the_seek_script_goes_before_the_end_of_the_body():
+    assert preview._add_seek("<html><body>x</body></html>").endswith("</script>\n</body></html>")
+    with pytest.raises(PlannerError, match="no </body>"):
+        preview._add_seek("<html>truncated")
 
 
 def test_label_colours():

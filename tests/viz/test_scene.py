@@ -134,6 +134,7 @@ def test_the_sheet_top_face_is_the_writing_plane():
     (lambda: build_scene(FANUC, sheet=Sheet(X_WS=translation([0.4, 0, 0])),
                          boxes=[CellBox.at("sheet", (1, 1, 1), (0, 0, -1))]), "clashes"),
     (lambda: build_scene(FANUC, tool="pen"), "Pen"),
+    (lambda: build_scene(FANUC, sheet="A4"), "Sheet"),
     (lambda: build_scene(FANUC, boxes=[(1, 1, 1)]), "CellBox"),
     (lambda: Pen(length=0), "positive"),
     (lambda: Pen(radius=-1e-3), "positive"),
@@ -147,9 +148,23 @@ def test_the_sheet_top_face_is_the_writing_plane():
     (lambda: CellBox.at("b", (1, 1), (0, 0, 0)), "3 lengths"),
     (lambda: CellBox.at("b", (1, 1, 1), (0, np.nan, 0)), "finite"),
 ], ids=["robot", "box-named-link", "box-named-pen", "duplicate-box", "box-named-sheet",
-        "tool-type", "box-type", "pen-length", "pen-radius", "pen-rgba", "not-rigid",
+        "tool-type", "sheet-type", "box-type", "pen-length", "pen-radius", "pen-rgba", "not-rigid",
         "not-4x4", "sheet-size", "sheet-thickness", "box-name", "box-size", "box-size-3",
         "box-nan"])
 def test_bad_scenes_are_input_errors(make, match):
     with pytest.raises(InputError, match=match):
         make()
+
+
+@pytest.mark.parametrize("old, new, match", [
+    ('<joint name="joint_6" type="revolute">', '<joint name="joint_6" type="fixed">',
+     "six revolute joints"),
+    ('<planner:dh joint="joint_6"', '<planner:dh joint="joint_9"', "planner:dh names joints"),
+], ids=["five-joints", "dh-names"])
+def test_models_that_are_not_six_axis_arms_are_refused(tmp_path, old, new, match):
+    text = robot(FANUC).model_path.read_text(encoding="utf-8")
+    assert text.count(old) == 1
+    path = tmp_path / "arm.urdf"
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    with pytest.raises(InputError, match=match):
+        build_scene(path)
