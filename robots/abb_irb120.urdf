@@ -73,7 +73,7 @@
     <visual>
       <origin xyz="0 0 0.29" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.06" length="0.16"/></geometry>
-      <material name="abb_white"/>
+      <material name="abb_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0.226" rpy="0 0 0"/>
@@ -95,7 +95,7 @@
     <visual>
       <origin xyz="0 0 0.27" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.05" length="0.12"/></geometry>
-      <material name="abb_white"/>
+      <material name="abb_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0.11" rpy="0 0 0"/>

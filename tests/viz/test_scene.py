@@ -94,9 +94,10 @@ def test_collision_shapes_contain_every_visual_shape(name):
 
 @pytest.mark.parametrize("name, colour", [(FANUC, (1.0, 0.78, 0.0)), (ABB, (0.93, 0.93, 0.92))])
 def test_arm_colours(name, colour):
+    # FANUC yellow, ABB white (with grey joint hubs): the forearm
     scene = build_scene(name)
     inspector = scene.scene_graph.model_inspector()
-    frame = scene.plant.GetBodyFrameIdOrThrow(scene.plant.GetBodyByName("link_2").index())
+    frame = scene.plant.GetBodyFrameIdOrThrow(scene.plant.GetBodyByName("link_4").index())
     rgba = [inspector.GetIllustrationProperties(g).GetProperty("phong", "diffuse")
             for g in inspector.GetGeometries(frame, Role.kIllustration)]
     assert rgba and all(np.allclose([c.r(), c.g(), c.b()], colour) for c in rgba)
