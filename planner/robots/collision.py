@@ -11,8 +11,8 @@ the sheet) is not filtered: the caller declares it in ``allowed``.
 Signed distances are in metres, negative when two bodies penetrate (minus the depth).
 The check is on samples: a contact shorter than the step can be missed; sample at the
 show's step (1–10 ms) or below. Works on any object with ``diagram``, ``plant``,
-``scene_graph``, ``body_names`` and ``positions(q)`` — `planner.viz.scene.Scene`. No
-MeshCat here.
+``scene_graph``, ``body_names``, ``cell_bodies`` and ``plant_positions(q)`` —
+`planner.viz.scene.Scene` (which imports no MeshCat either). No MeshCat here.
 """
 
 from __future__ import annotations

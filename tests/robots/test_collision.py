@@ -235,3 +235,18 @@ def test_max_distance_only_drops_the_far_pairs():
     np.testing.assert_array_equal(near.cell_clearance[close], full.cell_clearance[close])
     assert np.all(np.isinf(near.cell_clearance[~close]))
     assert near.nearest_approach("cell") == full.nearest_approach("cell")
+
+
+def test_collision_checking_does_not_load_the_viewer():
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; "
+            "from planner.robots.collision import check_collisions; "
+            "from planner.viz.scene import build_scene; "
+            "check_collisions(build_scene('abb_irb120'), [0.0], np.zeros((1, 6))); "
+            "print(sorted(m for m in sys.modules if 'meshcat' in m.lower()))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]"
