@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 
 import click
@@ -36,6 +37,8 @@ def command(build_dir, port, html, force):
     click.echo(f"{build_dir}: {build.robot}, {build.times.size} joint samples over "
                f"{build.times[-1] - build.times[0]:.3f} s"
                + (f"; not found: {', '.join(build.missing)}" if build.missing else ""))
+    if html is not None and sys.stderr.isatty():
+        click.echo("writing the preview…", err=True)
     result = view_build(build_dir, html=html, port=port, force=force)
     if html is not None:
         size = result.stat().st_size
