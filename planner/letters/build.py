@@ -1,0 +1,276 @@
+"""Letters as minimum-jerk primitives, traced from a Hershey stroke font (§7.1, Fig. 7.1).
+
+The seed traced its alphabet by hand from an image and timed it with MJTO (§3.3); here
+the via points are the vertices of a real stroke font's polylines and the times come from
+`planner.mj.mjto`.
+
+One glyph becomes one `Primitive` in the writing plane (frame ``"writing_plane"``: x along
+the baseline to the right, y up the sheet, z out of the sheet, metres):
+
+- **Scale**: the font's cap height (baseline to cap line; 21 units in the script fonts)
+  maps to ``height`` metres, so a lowercase x-height is 9/21 of it and descenders reach
+  12/21 of it below the baseline. x and y are scaled alike.
+- **Origin and anchor**: the left side of the glyph's advance box on the baseline,
+  (0, 0, 0).
+- **Entry and exit**: the left and right sides of the advance box projected on the
+  baseline, (0, 0, 0) and (advance width, 0, 0). In Hershey's script fonts most letters
+  begin and end their join strokes on those sides (at 5/21 of the cap height), so placing
+  each letter's entry on the previous letter's exit reproduces the font's spacing and its
+  cursive joins; for letters whose first stroke starts inside the box (a, c, d, e, g, o, q,
+  i, j, w) the composition's transition carries the pen there. The anchor equals the entry.
+- **Via points**: each stroke's vertices at z = 0 (pen down), thinned by `thin_stroke` so
+  that no two consecutive via points coincide and no vertex lies on the straight line
+  between its neighbours (both would make MJTO ill posed or waste via points).
+- **Pen lifts**: between two strokes the pen rises ``lift`` metres (+z) above the end of
+  one stroke, moves above the start of the next and comes down: two or three segments
+  with ``contact`` False (one raised via point when the two ends nearly coincide). Pen-down
+  segments have ``contact`` True.
+- **Timing**: `planner.mj.mjto` through all via points of the glyph, strokes and lifts in
+  one problem (at rest at both ends), with the total duration = length of the via-point
+  polyline / ``speed``. MJTO distributes that time as a minimum-jerk writer would: slower
+  in tight curves, faster on straight runs (the two-thirds power law follows from it,
+  checked by `planner.letters.power_law`). The default mean speed, 0.1 m/s, is a brisk
+  hand on letters a few centimetres tall (pen recordings of cursive of that size run at
+  0.1–0.2 m/s) and leaves a robot's limits far away. The stored via times are MJTO's, so
+  `Primitive.trajectory()` (MJTF at those times) is the MJTO trajectory.
+- **Glyphs without strokes** (space): a pen-up glide at z = ``lift`` across the advance
+  width (two via points, ``contact`` [False]), timed at the same speed, so a word keeps its
+  spaces.
+
+Library names (`glyph_name`): a–z and 0–9 are their own names; an uppercase letter X is
+``"upper_X"`` (so "a" and "A" never collide on a case-insensitive file system); the space is
+``"space"``; any other character c is ``"u"`` + four hex digits of ord(c) (``"!"`` →
+``"u0021"``). `glyph_char` inverts it. The character itself is in ``source.channel``.
+"""
+
+from __future__ import annotations
+
+import string
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+from planner.errors import InputError
+from planner.letters.hershey import Font, Glyph
+from planner.primitives import Primitive, Source
+
+#: Default pen lift above the sheet between strokes, metres.
+DEFAULT_LIFT = 0.005
+#: Default mean writing speed along the via-point polyline, m/s.
+DEFAULT_SPEED = 0.1
+#: Vertices closer than this fraction of ``height`` to the previous kept one are dropped.
+MIN_SPACING_FRACTION = 0.01
+#: A vertex within this fraction of ``height`` of the segment joining its neighbours (and
+#: between them) is dropped as collinear.
+COLLINEAR_FRACTION = 0.005
+
+
+# --------------------------------------------------------------------------- names
+def glyph_name(char: str) -> str:
+    """The library name of the glyph of ``char`` (see the module docstring)."""
+    if not isinstance(char, str) or len(char) != 1:
+        raise InputError("must be one character", name="char", value=char)
+    if char in string.ascii_lowercase or char in string.digits:
+        return char
+    if char in string.ascii_uppercase:
+        return f"upper_{char}"
+    if char == " ":
+        return "space"
+    return f"u{ord(char):04x}"
+
+
+def glyph_char(name: str) -> str:
+    """The character whose library name is ``name`` (inverse of `glyph_name`)."""
+    if isinstance(name, str):
+        if len(name) == 1 and (name in string.ascii_lowercase or name in string.digits):
+            return name
+        if name.startswith("upper_") and len(name) == 7 and name[6] in string.ascii_uppercase:
+            return name[6]
+        if name == "space":
+            return " "
+        if len(name) == 5 and name[0] == "u":
+            try:
+                char = chr(int(name[1:], 16))
+            except ValueError:
+                char = None
+            if char is not None and glyph_name(char) == name:
+                return char
+    raise InputError("not a glyph name", name="name", value=name,
+                     valid="a-z, 0-9, upper_A…upper_Z, space, or uXXXX")
+
+
+# ------------------------------------------------------------------------ thinning
+def thin_stroke(points, *, min_spacing: float, collinear_tolerance: float) -> np.ndarray:
+    """The vertices of a polyline worth keeping as via points.
+
+    Drops every vertex within ``min_spacing`` of the previously kept one (the last vertex
+    is always kept: it replaces a kept one that is too close), then, repeatedly, every
+    interior vertex that lies within ``collinear_tolerance`` of the segment joining its
+    kept neighbours and projects inside it (a straight run keeps only its ends; a
+    reversal of direction is never dropped). Units: those of ``points`` (k, d).
+
+    Returns:
+        An array (m, d), m ≥ 1, with consecutive vertices at least ``min_spacing`` apart.
+    """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[0] < 1:
+        raise InputError("must have shape (k, d) with k >= 1", name="points", value=pts.shape)
+    kept = [pts[0]]
+    for p in pts[1:-1]:
+        if np.linalg.norm(p - kept[-1]) >= min_spacing:
+            kept.append(p)
+    if pts.shape[0] > 1:  # the stroke's true end replaces kept vertices too close to it
+        end = pts[-1]
+        while len(kept) > 1 and np.linalg.norm(end - kept[-1]) < min_spacing:
+            kept.pop()
+        if np.linalg.norm(end - kept[-1]) >= min_spacing:
+            kept.append(end)
+    out = list(kept)
+    changed = True
+    while changed and len(out) > 2:
+        changed = False
+        i = 1
+        while i < len(out) - 1:
+            a, p, b = out[i - 1], out[i], out[i + 1]
+            ab = b - a
+            length2 = float(ab @ ab)
+            s = float((p - a) @ ab) / length2 if length2 > 0 else -1.0
+            if 0.0 < s < 1.0 and np.linalg.norm(p - (a + s * ab)) <= collinear_tolerance:
+                del out[i]
+                changed = True
+            else:
+                i += 1
+    return np.array(out)
+
+
+# ----------------------------------------------------------------------- geometry
+def glyph_strokes(font: Font, glyph: Glyph, height: float) -> list[np.ndarray]:
+    """The glyph's strokes in the writing plane, metres: a list of (k, 2) arrays (x right
+    from the glyph's left side, y up from the baseline), cap height scaled to ``height``."""
+    scale = height / font.cap_height
+    return [np.column_stack([(s[:, 0] - glyph.left) * scale, (font.base_line - s[:, 1]) * scale])
+            for s in glyph.strokes]
+
+
+def via_points(strokes: Iterable[np.ndarray], *, height: float, lift: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Via points (n, 3) and contact flags (n-1,) of strokes joined by pen lifts.
+
+    Args:
+        strokes: polylines (k, 2) in the writing plane, metres, in drawing order.
+        height: the letter height, metres (sets the thinning tolerances).
+        lift: pen lift between strokes, metres (> 0).
+
+    Returns:
+        ``(points, contact)``; an empty input gives ``(np.zeros((0, 3)), np.zeros(0))``.
+    """
+    min_spacing = MIN_SPACING_FRACTION * height
+    tolerance = COLLINEAR_FRACTION * height
+    rows: list[np.ndarray] = []
+    contact: list[bool] = []
+    up = np.array([0.0, 0.0, lift])
+    for stroke in strokes:
+        thin = thin_stroke(stroke, min_spacing=min_spacing, collinear_tolerance=tolerance)
+        pts = np.column_stack([thin, np.zeros(len(thin))])
+        if rows:
+            end = rows[-1]
+            start = pts[0]
+            if np.linalg.norm(start[:2] - end[:2]) < min_spacing:
+                rows.append((end + start) / 2 + up)
+                contact.append(False)
+            else:
+                rows.extend([end + up, start + up])
+                contact.extend([False, False])
+            contact.append(False)
+        rows.append(pts[0])
+        for p in pts[1:]:
+            rows.append(p)
+            contact.append(True)
+    if not rows:
+        return np.zeros((0, 3)), np.zeros(0, dtype=bool)
+    if len(rows) == 1:  # a single dot: touch the sheet, then lift off
+        rows.append(rows[0] + up)
+        contact.append(False)
+    return np.array(rows), np.array(contact, dtype=bool)
+
+
+# ---------------------------------------------------------------------- primitives
+def letter_primitive(font: Font, char: str, *, height: float, lift: float = DEFAULT_LIFT,
+                     speed: float = DEFAULT_SPEED, method: str = "snopt") -> Primitive:
+    """The primitive of one glyph of ``font`` (see the module docstring).
+
+    Args:
+        font: a `planner.letters.hershey.Font`.
+        char: the character.
+        height: cap height in the writing plane, metres (> 0).
+        lift: pen lift between strokes, metres (> 0).
+        speed: mean writing speed along the via-point polyline, m/s (> 0).
+        method: the `planner.mj.mjto` solver.
+
+    Raises:
+        InputError: non-positive height, lift or speed; a character the font lacks.
+        SolverError: MJTO did not converge.
+    """
+    from planner.mj import mjto
+
+    height = _positive(height, "height")
+    lift = _positive(lift, "lift")
+    speed = _positive(speed, "speed")
+    glyph = font.glyph(char)
+    name = glyph_name(char)
+    width = glyph.width * height / font.cap_height
+    points, contact = via_points(glyph_strokes(font, glyph, height), height=height, lift=lift)
+    source = Source(kind="font", file=font.name, channel=char)
+    entry = np.zeros(3)
+    exit_ = np.array([width, 0.0, 0.0])
+    if points.shape[0] == 0:
+        if width <= 0:
+            raise InputError("glyph has neither strokes nor width", name="char", value=char)
+        points = np.array([[0.0, 0.0, lift], [width, 0.0, lift]])
+        contact = np.array([False])
+        description = (f"{char!r} of Hershey font {font.name}: no strokes, a pen-up glide "
+                       f"of {width:.4g} m at z = {lift:.4g} m")
+    else:
+        strokes = len(glyph.strokes)
+        description = (f"{char!r} of Hershey font {font.name}: {strokes} stroke"
+                       f"{'s' if strokes != 1 else ''}, cap height {height:.4g} m, "
+                       f"lift {lift:.4g} m, mean speed {speed:.4g} m/s, MJTO timing")
+    length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+    duration = length / speed
+    if points.shape[0] == 2:
+        times = np.array([0.0, duration])
+    else:
+        traj = mjto(points, duration, method=method)
+        times = np.array(traj.breaks, dtype=float)
+        times[0] = 0.0
+    return Primitive(name=name, times=times, points=points, entry=entry, exit=exit_,
+                     anchor=entry, contact=contact, frame="writing_plane",
+                     description=description, source=source)
+
+
+def build_letters(font: Font, chars: Iterable[str], *, height: float,
+                  lift: float = DEFAULT_LIFT, speed: float = DEFAULT_SPEED,
+                  method: str = "snopt",
+                  progress: Callable[[str, Primitive], None] | None = None
+                  ) -> dict[str, Primitive]:
+    """Primitives of ``chars`` (duplicates once each, in order of appearance): a dict
+    library name → `Primitive`, ready for `planner.primitives.save_library`. ``progress``
+    is called with (char, primitive) after each glyph."""
+    library: dict[str, Primitive] = {}
+    for char in dict.fromkeys(chars):
+        prim = letter_primitive(font, char, height=height, lift=lift, speed=speed,
+                                method=method)
+        library[prim.name] = prim
+        if progress is not None:
+            progress(char, prim)
+    return library
+
+
+def _positive(value, name: str) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError("not a number", name=name, value=value) from None
+    if not np.isfinite(value) or value <= 0:
+        raise InputError("must be positive and finite", name=name, value=value, valid="> 0")
+    return value
