@@ -46,9 +46,10 @@ def main():
 
 
 def _register() -> None:
-    from planner.cli import trajectory
+    from planner.cli import letters, trajectory
 
     main.add_command(trajectory.command)
+    main.add_command(letters.group)
 
 
 _register()

@@ -1,0 +1,101 @@
+"""``planner letters``: letter libraries from Hershey stroke fonts (§7.1 of the seed)."""
+
+from __future__ import annotations
+
+import contextlib
+import string
+import sys
+import time
+
+import click
+
+from planner.cli import handle_errors
+
+DEFAULT_CHARS = string.ascii_lowercase
+
+
+@click.group("letters")
+def group():
+    """Build letter primitives from a stroke font."""
+
+
+@group.command("fonts")
+@handle_errors
+def fonts():
+    """List the Hershey fonts available (from the hershey-fonts package)."""
+    from planner.letters import font_names
+
+    for name in font_names():
+        click.echo(name)
+
+
+@group.command("build")
+@click.option("--font", default="scripts", show_default=True,
+              help="Hershey font name (see 'planner letters fonts').")
+@click.option("--height", type=float, required=True,
+              help="Cap height in metres (baseline to cap line of the font).")
+@click.option("--out", "out", type=click.Path(file_okay=False), required=True,
+              help="Library folder to write.")
+@click.option("--lift", type=float, default=None,
+              help="Pen lift between strokes in metres (+z). [default: 0.005]")
+@click.option("--speed", type=float, default=None,
+              help="Mean writing speed along the via points in m/s. [default: 0.1]")
+@click.option("--chars", default=DEFAULT_CHARS, show_default=True,
+              help="Characters to build (each once).")
+@click.option("--force", is_flag=True, help="Replace an existing library in --out.")
+@handle_errors
+def build(font, height, out, lift, speed, chars, force):
+    """Build one minimum-jerk primitive per glyph and save them as a library folder.
+
+    Each glyph's strokes become via points in the writing plane (x along the baseline,
+    y up, z out of the sheet; metres), joined by pen lifts, timed by MJTO.
+    """
+    from pathlib import Path
+
+    import numpy as np
+
+    from planner.errors import InputError
+    from planner.letters import DEFAULT_LIFT, DEFAULT_SPEED, letter_primitive, load_font
+    from planner.primitives import save_library
+    from planner.primitives.library import MANIFEST
+
+    lift = DEFAULT_LIFT if lift is None else lift
+    speed = DEFAULT_SPEED if speed is None else speed
+    out = Path(out)
+    if out.exists() and any(out.iterdir()) and not force:
+        raise InputError("exists and is not empty; pass --force to replace it",
+                         name="--out", value=str(out))
+    if out.exists() and any(out.iterdir()) and not (out / MANIFEST).is_file():
+        raise InputError("is not a library folder (no library.json); refusing to write "
+                         "into it", name="--out", value=str(out))
+    if not chars:
+        raise InputError("no characters to build", name="--chars", value=chars)
+    loaded = load_font(font)
+    todo = list(dict.fromkeys(chars))
+    for char in todo:
+        loaded.glyph(char)  # every character checked before any solve
+    library, rows = {}, []
+    began = time.perf_counter()
+    bar = click.progressbar(todo, label=f"{font}", file=sys.stderr,
+                            item_show_func=lambda c: repr(c) if c else "") \
+        if sys.stderr.isatty() else contextlib.nullcontext(todo)
+    with bar as items:
+        for char in items:
+            t0 = time.perf_counter()
+            prim = letter_primitive(loaded, char, height=height, lift=lift, speed=speed)
+            library[prim.name] = prim
+            contact = np.asarray(prim.contact, dtype=int)
+            strokes = int(np.sum(np.diff(np.concatenate([[0], contact])) == 1))
+            rows.append((char, prim.name, strokes, prim.num_via_points, prim.duration,
+                         time.perf_counter() - t0))
+    save_library(library, out, description=(
+        f"Hershey font {font!r} (hershey-fonts), cap height {height:g} m, lift {lift:g} m, "
+        f"mean speed {speed:g} m/s; built by 'planner letters build'"))
+    elapsed = time.perf_counter() - began
+    click.echo(f"{'glyph':<6} {'name':<8} {'strokes':>7} {'via points':>10} "
+               f"{'duration (s)':>12}")
+    for char, name, strokes, vias, duration, _ in rows:
+        click.echo(f"{char!r:<6} {name:<8} {strokes:>7d} {vias:>10d} {duration:>12.3f}")
+    total = sum(r[4] for r in rows)
+    click.echo(f"{len(rows)} glyphs, {sum(r[3] for r in rows)} via points, "
+               f"{total:.3f} s of writing; written to {out} in {elapsed:.2f} s")
