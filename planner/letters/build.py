@@ -18,9 +18,10 @@ the baseline to the right, y up the sheet, z out of the sheet, metres):
   each letter's entry on the previous letter's exit reproduces the font's spacing and its
   cursive joins; for letters whose first stroke starts inside the box (a, c, d, e, g, o, q,
   i, j, w) the composition's transition carries the pen there. The anchor equals the entry.
-- **Via points**: each stroke's vertices at z = 0 (pen down), thinned by `thin_stroke` so
-  that no two consecutive via points coincide and no vertex lies on the straight line
-  between its neighbours (both would make MJTO ill posed or waste via points).
+- **Via points**: each stroke's vertices at z = 0 (pen down), thinned by `thin_stroke`
+  (near-duplicates closer than 1 % of ``height`` dropped, then Douglas–Peucker at 0.5 % of
+  ``height``, which drops collinear vertices) so that no two consecutive via points nearly
+  coincide (MJTO would be ill posed) and none is wasted on a straight run.
 - **Pen lifts**: between two strokes the pen rises ``lift`` metres (+z) above the end of
   one stroke, moves above the start of the next and comes down: two or three segments
   with ``contact`` False (one raised via point when the two ends nearly coincide). Pen-down
@@ -103,18 +104,30 @@ def glyph_char(name: str) -> str:
 def thin_stroke(points, *, min_spacing: float, collinear_tolerance: float) -> np.ndarray:
     """The vertices of a polyline worth keeping as via points.
 
-    Drops every vertex within ``min_spacing`` of the previously kept one (the last vertex
-    is always kept: it replaces a kept one that is too close), then, repeatedly, every
-    interior vertex that lies within ``collinear_tolerance`` of the segment joining its
-    kept neighbours and projects inside it (a straight run keeps only its ends; a
-    reversal of direction is never dropped). Units: those of ``points`` (k, d).
+    1. Near-duplicates: every vertex within ``min_spacing`` of the previously kept one is
+       dropped; the stroke's last vertex is always kept and replaces kept vertices too
+       close to it.
+    2. Collinear vertices: Douglas–Peucker simplification with ``collinear_tolerance``
+       (a vertex is kept when it lies farther than the tolerance from the chord of its
+       span; a straight run keeps only its ends, a reversal of direction is kept). Every
+       vertex of step 1 lies within ``collinear_tolerance`` of the result.
+    3. Vertices that came within ``min_spacing`` of the previous kept one (a loop closing
+       on itself) are dropped again, so consecutive via points never nearly coincide.
 
-    Returns:
-        An array (m, d), m ≥ 1, with consecutive vertices at least ``min_spacing`` apart.
+    Units: those of ``points`` (k, d). Returns an array (m, d), m ≥ 1 (m = 1: the stroke
+    is a dot shorter than ``min_spacing``).
     """
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[0] < 1:
         raise InputError("must have shape (k, d) with k >= 1", name="points", value=pts.shape)
+    kept = _spaced(pts, min_spacing)
+    if len(kept) > 2:
+        kept = kept[_douglas_peucker(kept, collinear_tolerance)]
+        kept = _spaced(kept, min_spacing)
+    return kept
+
+
+def _spaced(pts: np.ndarray, min_spacing: float) -> np.ndarray:
     kept = [pts[0]]
     for p in pts[1:-1]:
         if np.linalg.norm(p - kept[-1]) >= min_spacing:
@@ -125,22 +138,29 @@ def thin_stroke(points, *, min_spacing: float, collinear_tolerance: float) -> np
             kept.pop()
         if np.linalg.norm(end - kept[-1]) >= min_spacing:
             kept.append(end)
-    out = list(kept)
-    changed = True
-    while changed and len(out) > 2:
-        changed = False
-        i = 1
-        while i < len(out) - 1:
-            a, p, b = out[i - 1], out[i], out[i + 1]
-            ab = b - a
-            length2 = float(ab @ ab)
-            s = float((p - a) @ ab) / length2 if length2 > 0 else -1.0
-            if 0.0 < s < 1.0 and np.linalg.norm(p - (a + s * ab)) <= collinear_tolerance:
-                del out[i]
-                changed = True
-            else:
-                i += 1
-    return np.array(out)
+    return np.array(kept)
+
+
+def _douglas_peucker(pts: np.ndarray, tolerance: float) -> np.ndarray:
+    """Indices of the vertices Douglas–Peucker keeps (the ends always)."""
+    keep = np.zeros(len(pts), dtype=bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(pts) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        a, b = pts[i], pts[j]
+        ab = b - a
+        rel = pts[i + 1:j] - a
+        length2 = float(ab @ ab)
+        s = np.clip(rel @ ab / length2, 0.0, 1.0) if length2 > 0 else np.zeros(len(rel))
+        dist = np.linalg.norm(rel - s[:, None] * ab, axis=1)
+        k = int(np.argmax(dist))
+        if dist[k] > tolerance:
+            keep[i + 1 + k] = True
+            stack.extend([(i, i + 1 + k), (i + 1 + k, j)])
+    return np.flatnonzero(keep)
 
 
 # ----------------------------------------------------------------------- geometry

@@ -1,0 +1,74 @@
+"""Thinning of font polylines into via points, and the via-point layout of strokes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from planner.letters import thin_stroke, via_points
+
+
+def distance_to_polyline(p, poly):
+    best = np.inf
+    for a, b in zip(poly[:-1], poly[1:], strict=True):
+        ab = b - a
+        s = np.clip((p - a) @ ab / (ab @ ab), 0, 1) if ab @ ab > 0 else 0.0
+        best = min(best, np.linalg.norm(p - (a + s * ab)))
+    return best if len(poly) > 1 else np.linalg.norm(p - poly[0])
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_polylines(seed):
+    rng = np.random.default_rng(seed)
+    k = rng.integers(2, 40)
+    # Integer grid like Hershey's, with repeats and straight runs.
+    steps = rng.integers(-2, 3, size=(k - 1, 2)) * (rng.random((k - 1, 1)) > 0.2)
+    pts = np.vstack([[0, 0], np.cumsum(steps, axis=0)]).astype(float)
+    ms, tol = 0.5, 0.2
+    out = thin_stroke(pts, min_spacing=ms, collinear_tolerance=tol)
+    assert_allclose(out[0], pts[0])
+    if np.linalg.norm(pts[-1] - pts[0]) >= ms or len(out) > 1:
+        assert_allclose(out[-1], pts[-1])
+    if len(out) > 1:
+        assert np.linalg.norm(np.diff(out, axis=0), axis=1).min() >= ms
+    # Every original vertex stays close to the thinned polyline.
+    for p in pts:
+        assert distance_to_polyline(p, out) <= tol + ms + 1e-12
+    # A subset of the original vertices, in order.
+    idx = [int(np.flatnonzero((pts == q).all(axis=1))[0]) for q in out]
+    assert idx == sorted(idx) or len(set(map(tuple, pts))) < len(pts)
+
+
+def test_collinear_and_duplicate_vertices_go_cusps_stay():
+    pts = np.array([[0, 0], [1, 0], [1, 0], [2, 0], [3, 0], [2, 0], [2, 1], [2, 2.0]])
+    out = thin_stroke(pts, min_spacing=0.1, collinear_tolerance=0.01)
+    assert_allclose(out, [[0, 0], [3, 0], [2, 0], [2, 2]])
+
+
+def test_a_dot_is_one_point():
+    out = thin_stroke([[0, 0], [0.01, 0], [0, 0.01]], min_spacing=0.1, collinear_tolerance=0.01)
+    assert out.shape == (1, 2)
+
+
+def test_via_points_join_strokes_by_lifts():
+    strokes = [np.array([[0.0, 0.0], [0.01, 0.0], [0.01, 0.01]]),
+               np.array([[0.02, 0.0], [0.03, 0.0]]),
+               np.array([[0.0301, 0.0], [0.04, 0.01]])]
+    pts, contact = via_points(strokes, height=0.04, lift=0.005)
+    assert contact.tolist() == [True, True, False, False, False, True, False, False, True]
+    assert_allclose(pts[3], [0.01, 0.01, 0.005])
+    assert_allclose(pts[4], [0.02, 0.0, 0.005])
+    # Ends 0.1 mm apart (< 1 % of the height): one raised point midway.
+    assert_allclose(pts[7], [0.03005, 0.0, 0.005])
+
+
+def test_single_dot_glyph_lifts_off():
+    pts, contact = via_points([np.array([[0.0, 0.0]])], height=0.04, lift=0.005)
+    assert_allclose(pts, [[0, 0, 0], [0, 0, 0.005]])
+    assert contact.tolist() == [False]
+
+
+def test_no_strokes():
+    pts, contact = via_points([], height=0.04, lift=0.005)
+    assert pts.shape == (0, 3) and contact.shape == (0,)
