@@ -1,0 +1,137 @@
+"""PNG plots: valid files of the stated size, curves and markers where they belong."""
+
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+import pytest
+
+from planner.errors import InputError
+from planner.mj import mjto
+from planner.viz import plots
+
+
+def png_size(path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def count_color(path, hex_color):
+    from matplotlib.image import imread
+
+    img = (imread(path)[..., :3] * 255).round().astype(int)
+    rgb = [int(hex_color[i:i + 2], 16) for i in (1, 3, 5)]
+    return int(np.all(img == rgb, axis=-1).sum())
+
+
+def expected(size):
+    return (int(size[0] * plots.DPI), int(size[1] * plots.DPI))
+
+
+@pytest.fixture(scope="module")
+def trajectory():
+    pts = np.array([[0, 0, 0], [0.1, 0.05, 0], [0.2, 0.0, 0.02], [0.25, -0.05, 0.0]])
+    traj = mjto(pts, 2.0)
+    t, v = traj.sample(0.01, derivatives=3)
+    return traj, t, v
+
+
+def test_tcp(tmp_path, trajectory):
+    traj, t, v = trajectory
+    with_via = plots.plot_tcp(tmp_path / "tcp.png", t, *v, via_times=traj.breaks)
+    without = plots.plot_tcp(tmp_path / "tcp0.png", t, *v)
+    assert png_size(with_via) == png_size(without) == expected(plots.TCP_SIZE)
+    assert count_color(with_via, plots.VIA_COLOR) > 50
+    assert count_color(without, plots.VIA_COLOR) == 0
+    for color in plots.AXIS_COLORS:
+        assert count_color(without, color) > 100
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tcp.png", "tcp0.png"]
+
+
+def test_tcp_overwrites_atomically_and_checks_input(tmp_path, trajectory):
+    _, t, v = trajectory
+    out = tmp_path / "tcp.png"
+    out.write_bytes(b"old")
+    plots.plot_tcp(out, t, *v)
+    assert png_size(out) == expected(plots.TCP_SIZE)
+    with pytest.raises(InputError, match="pos.*one row per time"):
+        plots.plot_tcp(out, t, v[0][:-1], v[1], v[2], v[3])
+    with pytest.raises(InputError, match="times.*increase"):
+        plots.plot_tcp(out, t[::-1], *v)
+    with pytest.raises(InputError, match="no such folder"):
+        plots.plot_tcp(tmp_path / "missing" / "x.png", t, *v)
+    assert [p.name for p in tmp_path.iterdir()] == ["tcp.png"]
+
+
+def test_compare(tmp_path, trajectory):
+    _, t, v = trajectory
+    speed = np.linalg.norm(v[1], axis=1)
+    one = {"optimized": (t, v[0], speed, 1.5)}
+    two = one | {"assembly": (t, v[0] + 0.05, 1.3 * speed, 3.0)}
+    a = plots.plot_compare(tmp_path / "one.png", one)
+    b = plots.plot_compare(tmp_path / "two.png", two)
+    assert png_size(a) == png_size(b) == expected(plots.COMPARE_SIZE)
+    assert count_color(a, "#1f77b4") > 100   # first method: matplotlib's C0
+    assert count_color(a, "#ff7f0e") == 0    # no second method
+    assert count_color(b, "#ff7f0e") > 100
+    with pytest.raises(InputError, match="non-empty"):
+        plots.plot_compare(tmp_path / "x.png", {})
+    with pytest.raises(InputError, match="speed"):
+        plots.plot_compare(tmp_path / "x.png", {"m": (t, v[0], speed[:-1], 1.0)})
+
+
+class Violation:
+    def __init__(self, kind, joint, t_peak, value, t_start=None, t_end=None):
+        self.kind, self.joint, self.t_peak, self.value = kind, joint, t_peak, value
+        self.t_start, self.t_end = t_start, t_end
+
+
+def joint_data(n=6):
+    t = np.linspace(0, 10, 1001)
+    q = np.column_stack([np.sin(t + j) for j in range(n)])
+    qd = np.column_stack([np.cos(t + j) for j in range(n)])
+    tau = 10 * q
+    return t, q, qd, tau
+
+
+def test_joints_marks_violations_only_when_there_are(tmp_path):
+    t, q, qd, tau = joint_data()
+    limits = plots.PlotLimits(lower=-np.ones(6) * 0.9, upper=np.ones(6) * 0.9,
+                              velocity=np.ones(6) * 0.95, torque=None)
+    clean = plots.plot_joints(tmp_path / "clean.png", t, q, qd, tau, limits)
+    bad = plots.plot_joints(tmp_path / "bad.png", t, q, qd, tau, limits, violations=[
+        Violation("position", 2, 0.57, 1.0, 0.3, 0.9), Violation("velocity", 6, 1.3, -0.99),
+        Violation("acceleration", 1, 2.0, 5.0)])
+    assert png_size(clean) == png_size(bad) == expected(plots.JOINTS_SIZE)
+    assert count_color(clean, plots.VIOLATION_COLOR) == 0
+    assert count_color(bad, plots.VIOLATION_COLOR) > 20
+    assert count_color(clean, plots.LIMIT_COLOR) > 100
+    nolimits = plots.plot_joints(tmp_path / "nolim.png", t, q, qd, None, None)
+    assert count_color(nolimits, plots.LIMIT_COLOR) < count_color(clean, plots.LIMIT_COLOR)
+
+
+def test_joints_accepts_dict_limits_and_checks_input(tmp_path):
+    t, q, qd, tau = joint_data(3)
+    out = plots.plot_joints(tmp_path / "j.png", t, q, qd, tau,
+                            {"lower": [-1, -1, -1], "upper": [1, 1, 1], "torque": [9, 9, 9]})
+    assert png_size(out)[0] == expected(plots.JOINTS_SIZE)[0]
+    with pytest.raises(InputError, match="limits.upper"):
+        plots.plot_joints(tmp_path / "j.png", t, q, qd, tau, {"upper": [1, 1]})
+    with pytest.raises(InputError, match="joint out of range"):
+        plots.plot_joints(tmp_path / "j.png", t, q, qd, tau, None,
+                          violations=[Violation("position", 4, 1.0, 1.0)])
+    with pytest.raises(InputError, match="qd"):
+        plots.plot_joints(tmp_path / "j.png", t, q, qd[:, :2], tau, None)
+
+
+def test_plots_module_does_not_import_matplotlib_at_import():
+    import subprocess
+    import sys
+
+    code = "import sys, planner.viz.plots; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"
