@@ -73,7 +73,7 @@ def plot_tcp(path, times, pos, vel, acc, jerk, via_times=None) -> Path:
                            for a, name in ((pos, "pos"), (vel, "vel"), (acc, "acc"),
                                            (jerk, "jerk")))
     via = None if via_times is None else _vector(via_times, "via_times")
-    fig = _figure(TCP_SIZE)
+    fig = _figure(TCP_SIZE, hspace=0.12, top=0.95)
     axes = fig.subplots(4, 1, sharex=True)
     for k in range(pos.shape[1]):
         axes[0].plot(t, pos[:, k], label="xyz"[k] if k < 3 else f"axis {k + 1}",
@@ -111,7 +111,7 @@ def plot_compare(path, results: Mapping) -> Path:
     if not isinstance(results, Mapping) or not results:
         raise InputError("must be a non-empty dict name → (times, pos, speed, jerk_cost)",
                          name="results", value=type(results).__name__)
-    fig = _figure(COMPARE_SIZE)
+    fig = _figure(COMPARE_SIZE, bottom=0.11, top=0.92, wspace=0.2)
     ax_path, ax_speed = fig.subplots(1, 2)
     for name, entry in results.items():
         try:
@@ -164,7 +164,7 @@ def plot_joints(path, times, q, qd, tau, limits, violations: Iterable = ()) -> P
     qd = _samples(qd, t.size, "qd", columns=n)
     tau = None if tau is None else _samples(tau, t.size, "tau", columns=n)
     lim = _limits(limits, n)
-    fig = _figure(JOINTS_SIZE)
+    fig = _figure(JOINTS_SIZE, bottom=0.05, top=0.95, hspace=0.2)
     axes = np.atleast_2d(fig.subplots(n, 3, sharex=True))
     columns = (("position", q, "rad"), ("velocity", qd, "rad/s"), ("torque", tau, "N·m"))
     for col, (kind, data, unit) in enumerate(columns):
@@ -204,12 +204,16 @@ def plot_joints(path, times, q, qd, tau, limits, violations: Iterable = ()) -> P
 
 
 # ----------------------------------------------------------------------- helpers
-def _figure(size):
+def _figure(size, **margins):
+    """A Figure on an Agg canvas with fixed margins (matplotlib's constrained layout took
+    two thirds of the time of an 18-panel plot)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=size, dpi=DPI, layout="constrained")
+    fig = Figure(figsize=size, dpi=DPI)
     FigureCanvasAgg(fig)
+    fig.subplots_adjust(**({"left": 0.08, "right": 0.98, "bottom": 0.07, "top": 0.94,
+                            "hspace": 0.25, "wspace": 0.25} | margins))
     return fig
 
 
