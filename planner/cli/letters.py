@@ -40,11 +40,14 @@ def fonts():
               help="Pen lift between strokes in metres (+z). [default: 0.005]")
 @click.option("--speed", type=float, default=None,
               help="Mean writing speed along the via points in m/s. [default: 0.1]")
+@click.option("--smoothing", type=float, default=None,
+              help="De-quantization of the font's integer vertices, in units of their "
+                   "rounding noise (0: the vertices as they are). [default: 1]")
 @click.option("--chars", default=DEFAULT_CHARS, show_default=True,
               help="Characters to build (each once).")
 @click.option("--force", is_flag=True, help="Replace an existing library in --out.")
 @handle_errors
-def build(font, height, out, lift, speed, chars, force):
+def build(font, height, out, lift, speed, smoothing, chars, force):
     """Build one minimum-jerk primitive per glyph and save them as a library folder.
 
     Each glyph's strokes become via points in the writing plane (x along the baseline,
@@ -55,12 +58,19 @@ def build(font, height, out, lift, speed, chars, force):
     import numpy as np
 
     from planner.errors import InputError
-    from planner.letters import DEFAULT_LIFT, DEFAULT_SPEED, letter_primitive, load_font
+    from planner.letters import (
+        DEFAULT_LIFT,
+        DEFAULT_SMOOTHING,
+        DEFAULT_SPEED,
+        letter_primitive,
+        load_font,
+    )
     from planner.primitives import save_library
     from planner.primitives.library import MANIFEST
 
     lift = DEFAULT_LIFT if lift is None else lift
     speed = DEFAULT_SPEED if speed is None else speed
+    smoothing = DEFAULT_SMOOTHING if smoothing is None else smoothing
     out = Path(out)
     if out.exists() and any(out.iterdir()) and not force:
         raise InputError("exists and is not empty; pass --force to replace it",
@@ -82,7 +92,8 @@ def build(font, height, out, lift, speed, chars, force):
     with bar as items:
         for char in items:
             t0 = time.perf_counter()
-            prim = letter_primitive(loaded, char, height=height, lift=lift, speed=speed)
+            prim = letter_primitive(loaded, char, height=height, lift=lift, speed=speed,
+                                    smoothing=smoothing)
             library[prim.name] = prim
             contact = np.asarray(prim.contact, dtype=int)
             strokes = int(np.sum(np.diff(np.concatenate([[0], contact])) == 1))
@@ -90,7 +101,7 @@ def build(font, height, out, lift, speed, chars, force):
                          time.perf_counter() - t0))
     save_library(library, out, description=(
         f"Hershey font {font!r} (hershey-fonts), cap height {height:g} m, lift {lift:g} m, "
-        f"mean speed {speed:g} m/s; built by 'planner letters build'"))
+        f"mean speed {speed:g} m/s, smoothing {smoothing:g}; built by 'planner letters build'"))
     elapsed = time.perf_counter() - began
     click.echo(f"{'glyph':<6} {'name':<8} {'strokes':>7} {'via points':>10} "
                f"{'duration (s)':>12}")

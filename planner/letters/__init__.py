@@ -4,14 +4,16 @@
     >>> library = build_letters(load_font("scripts"), "hey", height=0.04)   # name → Primitive
 
 Public API: `load_font`, `font_names`, `letter_primitive`, `build_letters`, `glyph_name`,
-`glyph_char`, `thin_stroke`, `via_points`, and the power-law check in
+`glyph_char`, `dequantize`, `thin_stroke`, `via_points`, and the power-law check in
 `planner.letters.power_law`.
 """
 
 from planner.letters.build import (
     DEFAULT_LIFT,
+    DEFAULT_SMOOTHING,
     DEFAULT_SPEED,
     build_letters,
+    dequantize,
     glyph_char,
     glyph_name,
     letter_primitive,
@@ -20,6 +22,6 @@ from planner.letters.build import (
 )
 from planner.letters.hershey import Font, Glyph, font_names, load_font
 
-__all__ = ["DEFAULT_LIFT", "DEFAULT_SPEED", "Font", "Glyph", "build_letters", "font_names",
-           "glyph_char", "glyph_name", "letter_primitive", "load_font", "thin_stroke",
-           "via_points"]
+__all__ = ["DEFAULT_LIFT", "DEFAULT_SMOOTHING", "DEFAULT_SPEED", "Font", "Glyph",
+           "build_letters", "dequantize", "font_names", "glyph_char", "glyph_name",
+           "letter_primitive", "load_font", "thin_stroke", "via_points"]

@@ -18,14 +18,19 @@ the baseline to the right, y up the sheet, z out of the sheet, metres):
   each letter's entry on the previous letter's exit reproduces the font's spacing and its
   cursive joins; for letters whose first stroke starts inside the box (a, c, d, e, g, o, q,
   i, j, w) the composition's transition carries the pen there. The anchor equals the entry.
-- **Via points**: each stroke's vertices at z = 0 (pen down), thinned by `thin_stroke`
+- **Via points**: each stroke's vertices at z = 0 (pen down), de-quantized by `dequantize`
+  (Hershey vertices are rounded to an integer grid; the rounding, not the design, would
+  set the curvature that MJTO's timing follows), then thinned by `thin_stroke`
   (near-duplicates closer than 1 % of ``height`` dropped, then Douglas–Peucker at 0.5 % of
   ``height``, which drops collinear vertices) so that no two consecutive via points nearly
   coincide (MJTO would be ill posed) and none is wasted on a straight run.
 - **Pen lifts**: between two strokes the pen rises ``lift`` metres (+z) above the end of
   one stroke, moves above the start of the next and comes down: two or three segments
   with ``contact`` False (one raised via point when the two ends nearly coincide). Pen-down
-  segments have ``contact`` True.
+  segments have ``contact`` True. Known limit: z is one quintic spline through 0 at the
+  pen-down via points and ``lift`` at the raised ones, so next to a lift it rings below the
+  sheet between pen-down via points (at most 36 % of ``lift`` on a–z of ``scripts``: 1.8 mm
+  with the default lift); use a sprung pen holder or a smaller lift.
 - **Timing**: `planner.mj.mjto` through all via points of the glyph, strokes and lifts in
   one problem (at rest at both ends), with the total duration = length of the via-point
   polyline / ``speed``. MJTO distributes that time as a minimum-jerk writer would: slower
@@ -64,6 +69,13 @@ MIN_SPACING_FRACTION = 0.01
 #: A vertex within this fraction of ``height`` of the segment joining its neighbours (and
 #: between them) is dropped as collinear.
 COLLINEAR_FRACTION = 0.005
+#: Residual budget of the de-quantizing spline, in units of the fonts' rounding noise.
+DEFAULT_SMOOTHING = 1.0
+#: Vertices turning by more than this (degrees) are corners: never smoothed.
+CORNER_ANGLE = 90.0
+#: Largest shift of a de-quantized vertex, font units per coordinate (the rounding error
+#: is up to ½; the spline's own error adds to it).
+MAX_SHIFT = 1.0
 
 
 # --------------------------------------------------------------------------- names
@@ -164,12 +176,61 @@ def _douglas_peucker(pts: np.ndarray, tolerance: float) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------- geometry
-def glyph_strokes(font: Font, glyph: Glyph, height: float) -> list[np.ndarray]:
+def dequantize(stroke, *, smoothing: float = DEFAULT_SMOOTHING,
+               corner_angle: float = CORNER_ANGLE) -> np.ndarray:
+    """A Hershey stroke with the integer rounding of its vertices smoothed out.
+
+    Hershey vertices are samples of designed curves rounded to an integer grid: each
+    coordinate carries a rounding error uniform in ±½ unit (variance 1/12). That error is
+    small in position but large in curvature, and minimum-jerk timing through it loses the
+    speed–curvature coupling of handwriting (on an ellipse rounded to the grid, 20 vertices
+    per turn, β fell from 1/3 to 0.12; smoothed as here it came back to 0.32).
+
+    The stroke is cut at its corners (vertices turning by more than ``corner_angle``
+    degrees: cusps such as the bottom of an 'a' stay sharp); each piece of five or more
+    vertices gets a parametric cubic smoothing spline (scipy ``splprep``) whose residual
+    budget is ``smoothing`` × the rounding noise (Σ residual² = smoothing · k · 2/12), and
+    its vertices move to the spline at their own parameters, by at most `MAX_SHIFT` (one
+    font unit) per coordinate: they stay next to the font's vertex (a ½-unit cap, the
+    rounding cell, would put back a rounding of its own: β 0.24 on that ellipse). Corners
+    and stroke ends do not move. ``smoothing`` = 0 returns the vertices unchanged (repeats dropped).
+    Units: font units, (k, 2) in, (k', 2) out.
+    """
+    from scipy.interpolate import splev, splprep
+
+    pts = np.asarray(stroke, dtype=float)
+    if pts.shape[0] > 1:
+        pts = pts[np.concatenate([[True], np.any(np.diff(pts, axis=0) != 0, axis=1)])]
+    if smoothing <= 0 or pts.shape[0] < 5:
+        return pts
+    d = np.diff(pts, axis=0)
+    unit = d / np.linalg.norm(d, axis=1)[:, None]
+    turn = np.degrees(np.arccos(np.clip(np.sum(unit[:-1] * unit[1:], axis=1), -1, 1)))
+    cuts = np.concatenate([[0], np.flatnonzero(turn > corner_angle) + 1, [len(pts) - 1]])
+    out = pts.copy()
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        piece = pts[a:b + 1]
+        if len(piece) < 5:
+            continue
+        weights = np.ones(len(piece))
+        weights[[0, -1]] = 100.0
+        tck, u = splprep(piece.T, w=weights, s=smoothing * len(piece) * 2 / 12, k=3)
+        fitted = np.array(splev(u, tck)).T
+        moved = piece + np.clip(fitted - piece, -MAX_SHIFT, MAX_SHIFT)
+        out[a + 1:b] = moved[1:-1]
+    return out
+
+
+def glyph_strokes(font: Font, glyph: Glyph, height: float, *,
+                  smoothing: float = DEFAULT_SMOOTHING) -> list[np.ndarray]:
     """The glyph's strokes in the writing plane, metres: a list of (k, 2) arrays (x right
-    from the glyph's left side, y up from the baseline), cap height scaled to ``height``."""
+    from the glyph's left side, y up from the baseline), cap height scaled to ``height``,
+    vertices de-quantized by `dequantize` (``smoothing`` 0: the font's vertices as they
+    are)."""
     scale = height / font.cap_height
+    strokes = [dequantize(s, smoothing=smoothing) for s in glyph.strokes]
     return [np.column_stack([(s[:, 0] - glyph.left) * scale, (font.base_line - s[:, 1]) * scale])
-            for s in glyph.strokes]
+            for s in strokes]
 
 
 def via_points(strokes: Iterable[np.ndarray], *, height: float, lift: float
@@ -216,7 +277,8 @@ def via_points(strokes: Iterable[np.ndarray], *, height: float, lift: float
 
 # ---------------------------------------------------------------------- primitives
 def letter_primitive(font: Font, char: str, *, height: float, lift: float = DEFAULT_LIFT,
-                     speed: float = DEFAULT_SPEED, method: str = "snopt") -> Primitive:
+                     speed: float = DEFAULT_SPEED, smoothing: float = DEFAULT_SMOOTHING,
+                     method: str = "snopt") -> Primitive:
     """The primitive of one glyph of ``font`` (see the module docstring).
 
     Args:
@@ -225,6 +287,7 @@ def letter_primitive(font: Font, char: str, *, height: float, lift: float = DEFA
         height: cap height in the writing plane, metres (> 0).
         lift: pen lift between strokes, metres (> 0).
         speed: mean writing speed along the via-point polyline, m/s (> 0).
+        smoothing: de-quantization of the font's vertices (`dequantize`; 0: none).
         method: the `planner.mj.mjto` solver.
 
     Raises:
@@ -236,10 +299,12 @@ def letter_primitive(font: Font, char: str, *, height: float, lift: float = DEFA
     height = _positive(height, "height")
     lift = _positive(lift, "lift")
     speed = _positive(speed, "speed")
+    smoothing = _non_negative(smoothing, "smoothing")
     glyph = font.glyph(char)
     name = glyph_name(char)
     width = glyph.width * height / font.cap_height
-    points, contact = via_points(glyph_strokes(font, glyph, height), height=height, lift=lift)
+    points, contact = via_points(glyph_strokes(font, glyph, height, smoothing=smoothing),
+                                 height=height, lift=lift)
     source = Source(kind="font", file=font.name, channel=char)
     entry = np.zeros(3)
     exit_ = np.array([width, 0.0, 0.0])
@@ -270,7 +335,7 @@ def letter_primitive(font: Font, char: str, *, height: float, lift: float = DEFA
 
 def build_letters(font: Font, chars: Iterable[str], *, height: float,
                   lift: float = DEFAULT_LIFT, speed: float = DEFAULT_SPEED,
-                  method: str = "snopt",
+                  smoothing: float = DEFAULT_SMOOTHING, method: str = "snopt",
                   progress: Callable[[str, Primitive], None] | None = None
                   ) -> dict[str, Primitive]:
     """Primitives of ``chars`` (duplicates once each, in order of appearance): a dict
@@ -279,7 +344,7 @@ def build_letters(font: Font, chars: Iterable[str], *, height: float,
     library: dict[str, Primitive] = {}
     for char in dict.fromkeys(chars):
         prim = letter_primitive(font, char, height=height, lift=lift, speed=speed,
-                                method=method)
+                                smoothing=smoothing, method=method)
         library[prim.name] = prim
         if progress is not None:
             progress(char, prim)
@@ -293,4 +358,14 @@ def _positive(value, name: str) -> float:
         raise InputError("not a number", name=name, value=value) from None
     if not np.isfinite(value) or value <= 0:
         raise InputError("must be positive and finite", name=name, value=value, valid="> 0")
+    return value
+
+
+def _non_negative(value, name: str) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError("not a number", name=name, value=value) from None
+    if not np.isfinite(value) or value < 0:
+        raise InputError("must be finite and >= 0", name=name, value=value, valid=">= 0")
     return value

@@ -112,29 +112,41 @@ def power_law_exponent(velocity, acceleration, *, min_speed_fraction: float = 0.
                        total=total)
 
 
-def trajectory_exponent(primitive, *, dt: float = 1e-3, **options) -> PowerLawFit:
-    """β of a letter primitive's minimum-jerk trajectory, pen-down segments only.
+def trajectory_exponent(primitive, *, dt: float = 1e-3, trim: float = 0.0,
+                        **options) -> PowerLawFit:
+    """β of a letter primitive's minimum-jerk trajectory, pen-down samples only.
 
     Samples `Primitive.trajectory()` every ``dt`` seconds (exact velocity and acceleration
-    of the quintic segments), keeps the samples on segments with ``contact`` True (all of
-    them when ``contact`` is None) and fits x–y as in `power_law_exponent`.
+    of the quintic segments), keeps the samples of `contact_mask` (``trim``: leave out that
+    fraction of each stroke's duration at both its ends) and fits x–y as in
+    `power_law_exponent`.
     """
     traj = primitive.trajectory()
     t, values = traj.sample(dt, derivatives=2)
-    mask = contact_mask(primitive, t)
+    mask = contact_mask(primitive, t, trim=trim)
     return power_law_exponent(values[1][mask], values[2][mask], **options)
 
 
-def contact_mask(primitive, t) -> np.ndarray:
-    """True at the times ``t`` (s) that fall on a pen-down segment of ``primitive``
-    (strictly inside it: the via times that end a stroke are left out)."""
+def contact_mask(primitive, t, *, trim: float = 0.0) -> np.ndarray:
+    """True at the times ``t`` (s) that fall strictly inside a pen-down stroke of
+    ``primitive`` (a run of segments with ``contact`` True; the whole primitive when
+    ``contact`` is None), farther than ``trim`` × the stroke's duration from its ends.
+    A stroke starts and ends at rest or in a pen lift; ``trim`` = 0.2 keeps the part of a
+    stroke whose speed is set by its shape rather than by its start and stop."""
     t = np.asarray(t, dtype=float)
     times = primitive.times
-    seg = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
-    inside = (t > times[seg]) & (t < times[seg + 1])
-    if primitive.contact is None:
-        return inside
-    return inside & primitive.contact[seg]
+    if not 0 <= trim < 0.5:
+        raise InputError("must be in [0, 0.5)", name="trim", value=trim)
+    contact = np.ones(len(times) - 1, dtype=bool) if primitive.contact is None \
+        else np.asarray(primitive.contact, dtype=bool)
+    edges = np.diff(np.concatenate([[0], contact.astype(int), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    mask = np.zeros(t.shape, dtype=bool)
+    for first, stop in zip(starts, ends, strict=True):
+        t0, t1 = times[first], times[stop]
+        margin = trim * (t1 - t0)
+        mask |= (t > t0 + margin) & (t < t1 - margin)
+    return mask
 
 
 def _planar(value, name: str) -> np.ndarray:

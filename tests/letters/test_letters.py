@@ -18,6 +18,7 @@ from planner.letters import (
     letter_primitive,
     load_font,
 )
+from planner.letters.build import MAX_SHIFT
 from planner.letters.power_law import contact_mask
 from planner.mj import optimal_cost
 from planner.primitives import load_library
@@ -89,38 +90,69 @@ def test_pen_lifts_between_strokes(letters, font, char):
 
 def test_pen_down_depth_is_bounded(letters):
     """The z spline rings below the sheet on pen-down segments next to a lift (a known
-    limit, in the README): measured at most 30 % of the lift for a–z."""
+    limit, in the README): measured at most 36 % of the lift for a–z ('t', 'y')."""
     worst = 0.0
     for char in LOWER:
         prim = letters[char]
         _, t, values = dense(prim)
         mask = contact_mask(prim, t)
         worst = min(worst, values[0][mask, 2].min())
-    assert -0.32 * DEFAULT_LIFT < worst < 0
+    assert -0.4 * DEFAULT_LIFT < worst < 0
 
 
 @pytest.mark.parametrize("char", LOWER)
 def test_within_the_stated_height(letters, font, char):
     prim = letters[char]
     scale = HEIGHT / font.cap_height
+    half = MAX_SHIFT * scale                                # de-quantization shift, m
     top = HEIGHT                                            # cap line
     bottom = -(font.bottom_line - font.base_line) * scale   # descender line
     glyph = font.glyph(char)
     pts = np.vstack(glyph.strokes)
-    # Via points: exactly the font's vertices, scaled, inside the font's box.
-    assert prim.points[:, 1].max() <= top + 1e-12
-    assert prim.points[:, 1].min() >= bottom - 1e-12
-    assert_allclose(prim.points[:, 0].min(), (pts[:, 0].min() - glyph.left) * scale, atol=1e-12)
-    assert_allclose(prim.points[:, 1].max(), (font.base_line - pts[:, 1].min()) * scale,
-                    atol=1e-12)
-    # The trajectory between them: within 5 % of the height of that box.
+    x_min = (pts[:, 0].min() - glyph.left) * scale
+    x_max = (pts[:, 0].max() - glyph.left) * scale
+    # Via points: the font's vertices, scaled, de-quantized by at most one unit.
+    down = prim.points[prim.points[:, 2] == 0]
+    assert down[:, 1].max() <= top + half + 1e-12
+    assert down[:, 1].min() >= bottom - half - 1e-12
+    assert x_min - half - 1e-12 <= down[:, 0].min() <= x_min + half + 1e-12
+    assert down[:, 0].max() <= x_max + half + 1e-12
+    # The trajectory between them: within 5 % of the height of the font's box.
     _, _, values = dense(prim, 1e-3)
     y = values[0][:, 1]
     assert y.max() <= top + 0.05 * HEIGHT
     assert y.min() >= bottom - 0.05 * HEIGHT
     x = values[0][:, 0]
-    assert x.min() >= (pts[:, 0].min() - glyph.left) * scale - 0.05 * HEIGHT
-    assert x.max() <= (pts[:, 0].max() - glyph.left) * scale + 0.05 * HEIGHT
+    assert x.min() >= x_min - 0.05 * HEIGHT
+    assert x.max() <= x_max + 0.05 * HEIGHT
+
+
+@pytest.mark.parametrize("char", LOWER)
+def test_via_points_are_font_vertices(letters, font, char):
+    """Every pen-down via point is within one font unit (per coordinate) of one of the
+    glyph's vertices, and the first stroke's start is the font's exactly."""
+    glyph = font.glyph(char)
+    scale = HEIGHT / font.cap_height
+    vertices = np.vstack([np.column_stack([(s[:, 0] - glyph.left) * scale,
+                                           (font.base_line - s[:, 1]) * scale])
+                          for s in glyph.strokes])
+    prim = letters[char]
+    down = prim.points[prim.points[:, 2] == 0][:, :2]
+    gap = np.abs(down[:, None, :] - vertices[None, :, :]).max(axis=2).min(axis=1)
+    assert gap.max() <= MAX_SHIFT * scale + 1e-12
+    ends = np.array([[(s[0, 0] - glyph.left) * scale, (font.base_line - s[0, 1]) * scale]
+                     for s in glyph.strokes])
+    assert_allclose(prim.points[0, :2], ends[0], atol=1e-15)
+
+
+def test_raw_vertices_with_zero_smoothing(font):
+    prim = letter_primitive(font, "l", height=HEIGHT, smoothing=0.0)
+    glyph = font.glyph("l")
+    scale = HEIGHT / font.cap_height
+    # Every via point is a font vertex exactly (integer in font units).
+    units = np.column_stack([prim.points[:, 0] / scale + glyph.left,
+                             font.base_line - prim.points[:, 1] / scale])
+    assert_allclose(units, np.round(units), atol=1e-9)
 
 
 @pytest.mark.parametrize("char", LOWER + " ")
@@ -180,8 +212,9 @@ def test_scaling_with_height_and_speed(font):
 
 
 @pytest.mark.parametrize("kwargs", [dict(height=0.0), dict(height=-1.0), dict(lift=0.0),
-                                    dict(speed=float("nan"))],
-                         ids=["zero height", "negative height", "zero lift", "nan speed"])
+                                    dict(speed=float("nan")), dict(smoothing=-1.0)],
+                         ids=["zero height", "negative height", "zero lift", "nan speed",
+                              "negative smoothing"])
 def test_bad_parameters(font, kwargs):
     args = dict(height=HEIGHT) | kwargs
     with pytest.raises(InputError, match=next(iter(kwargs))):

@@ -81,23 +81,47 @@ def test_too_few_samples_and_bad_shapes():
         power_law_exponent(np.ones((50, 2)), np.ones((50, 2)), curvature_percentiles=(50, 10))
 
 
-def letters_exponent():
-    library = build_letters(load_font("scripts"), string.ascii_lowercase, height=0.04)
-    vel, acc = [], []
+def letters_exponents(smoothing=1.0, trim=0.2):
+    """Pooled fit and per-letter fits over a–z, pen-down samples of the MJTO
+    trajectories, ``trim`` of each stroke's duration left out at both ends."""
+    library = build_letters(load_font("scripts"), string.ascii_lowercase, height=0.04,
+                            smoothing=smoothing)
+    vel, acc, each = [], [], []
     for prim in library.values():
         t, values = prim.trajectory().sample(1e-3, derivatives=2)
-        mask = contact_mask(prim, t)
+        mask = contact_mask(prim, t, trim=trim)
         vel.append(values[1][mask])
         acc.append(values[2][mask])
-    return power_law_exponent(np.vstack(vel), np.vstack(acc))
+        each.append(power_law_exponent(values[1][mask], values[2][mask]).beta)
+    return power_law_exponent(np.vstack(vel), np.vstack(acc)), np.array(each)
 
 
 def test_letters_exponent():
-    """Pooled over a–z, pen-down samples of the MJTO trajectories. Measured 0.125
-    (r² 0.12): below the recordings' 0.28–0.32 (README, "Letters")."""
-    fit = letters_exponent()
-    assert 0.08 < fit.beta < 0.2
-    assert fit.samples > 10_000
+    """Measured (README, "Letters"): per-letter median 0.31 (quartiles 0.25–0.37), pooled
+    0.25; the recordings give 0.28–0.32."""
+    pooled, each = letters_exponents()
+    assert 0.27 < np.median(each) < 0.36
+    assert 0.2 < pooled.beta < 0.33
+    assert pooled.samples > 5_000
+
+
+def test_letters_exponent_needs_dequantized_vertices():
+    """Through the font's raw integer vertices the law is much weaker (pooled 0.19)."""
+    raw, each_raw = letters_exponents(smoothing=0.0)
+    smooth, each = letters_exponents()
+    assert raw.beta < smooth.beta - 0.04
+    assert np.median(each_raw) < np.median(each) - 0.04
+
+
+def test_contact_mask_trims_stroke_ends(letters_h=None):
+    prim = build_letters(load_font("scripts"), "h", height=0.04)["h"]
+    t = np.linspace(0, prim.duration, 10_001)
+    full = contact_mask(prim, t)
+    trimmed = contact_mask(prim, t, trim=0.2)
+    assert np.all(full[trimmed]) and trimmed.sum() < 0.7 * full.sum()
+    assert trimmed.sum() > 0.5 * full.sum()
+    with pytest.raises(InputError, match="trim"):
+        contact_mask(prim, t, trim=0.5)
 
 
 def svc_exponent(path, time_unit, length_unit):

@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from planner.letters import thin_stroke, via_points
+from planner.letters import dequantize, thin_stroke, via_points
+from planner.letters.build import MAX_SHIFT
+from planner.letters.power_law import power_law_exponent
+from planner.mj import mjto
 
 
 def distance_to_polyline(p, poly):
@@ -72,3 +75,40 @@ def test_single_dot_glyph_lifts_off():
 def test_no_strokes():
     pts, contact = via_points([], height=0.04, lift=0.005)
     assert pts.shape == (0, 3) and contact.shape == (0,)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_dequantize_stays_in_the_rounding_cell(seed):
+    rng = np.random.default_rng(seed)
+    th = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(5, 30)))
+    pts = np.round(np.column_stack([rng.uniform(3, 9) * np.cos(th),
+                                    rng.uniform(3, 9) * np.sin(th)]))
+    out = dequantize(pts, smoothing=1.0)
+    unique = pts[np.concatenate([[True], np.any(np.diff(pts, axis=0) != 0, axis=1)])]
+    assert out.shape == unique.shape
+    assert np.abs(out - unique).max() <= MAX_SHIFT + 1e-12
+    assert_allclose(out[[0, -1]], unique[[0, -1]], atol=0)
+    assert_allclose(dequantize(pts, smoothing=0.0), unique, atol=0)
+
+
+def test_dequantize_keeps_corners():
+    # A V: down 6 steps, up 6 steps; the bottom turns by ~127 degrees.
+    pts = np.array([[i, -2 * i] for i in range(7)] + [[7 + i, -12 + 2 * (i + 1)]
+                                                        for i in range(6)], dtype=float)
+    out = dequantize(pts)
+    assert_allclose(out[6], [6, -12], atol=0)
+
+
+def test_dequantize_restores_the_power_law_on_a_rounded_ellipse():
+    """An ellipse rounded to Hershey's integer grid (20 vertices per turn): MJTO through
+    the raw vertices loses the two-thirds law, through de-quantized ones it keeps it."""
+    th = np.linspace(0, 4 * np.pi, 41)
+    raw = np.round(np.column_stack([7 * np.cos(th), 4.5 * np.sin(th)]))
+    betas = []
+    for pts in (raw, dequantize(raw)):
+        traj = mjto(np.column_stack([pts * 0.04 / 21, np.zeros(len(pts))]), 2.0)
+        t, values = traj.sample(1e-3, derivatives=2)
+        middle = (t > 0.5) & (t < 1.5)
+        betas.append(power_law_exponent(values[1][middle], values[2][middle]).beta)
+    assert betas[0] < 0.2
+    assert betas[1] == pytest.approx(1 / 3, abs=0.03)
