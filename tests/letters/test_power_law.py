@@ -169,7 +169,6 @@ def test_uci_character_trajectories():
     assert 0.24 < fit.beta < 0.34
 
 
-@needs_data
 def test_svc_reader_errors(tmp_path):
     bad = tmp_path / "bad.svc"
     bad.write_text("2\n1 2 3 1 0 0 0\n1 2 x 1 0 0 0\n")
