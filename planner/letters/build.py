@@ -34,8 +34,9 @@ the baseline to the right, y up the sheet, z out of the sheet, metres):
 - **Timing**: `planner.mj.mjto` through all via points of the glyph, strokes and lifts in
   one problem (at rest at both ends), with the total duration = length of the via-point
   polyline / ``speed``. MJTO distributes that time as a minimum-jerk writer would: slower
-  in tight curves, faster on straight runs (the two-thirds power law follows from it,
-  checked by `planner.letters.power_law`). The default mean speed, 0.1 m/s, is a brisk
+  in tight curves, faster on straight runs (the two-thirds power law of handwriting
+  follows from it: inside strokes β = 0.31 per letter, median over a–z, against 0.28–0.31
+  on pen recordings; `planner.letters.power_law`). The default mean speed, 0.1 m/s, is a brisk
   hand on letters a few centimetres tall (pen recordings of cursive of that size run at
   0.1–0.2 m/s) and leaves a robot's limits far away. The stored via times are MJTO's, so
   `Primitive.trajectory()` (MJTF at those times) is the MJTO trajectory.

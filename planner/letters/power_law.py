@@ -15,6 +15,11 @@ any rate; the exponent is invariant to the scale of space and time):
    inflection points, where log κ → −∞, and cusps);
 3. least-squares regression of log v on log κ: log v = log K − β log κ. β is minus the
    slope; r² says how much of log v the law explains.
+
+For letters (`trajectory_exponent`, `contact_mask`) only pen-down samples count, and
+``trim`` leaves out a fraction of each stroke's duration at both its ends, where the speed
+is set by starting and stopping rather than by the shape. For recordings,
+`smoothed_derivatives` differentiates the sampled pen path.
 """
 
 from __future__ import annotations
