@@ -27,15 +27,19 @@ the baseline to the right, y up the sheet, z out of the sheet, metres):
 - **Pen lifts**: between two strokes the pen rises ``lift`` metres (+z) above the end of
   one stroke, moves above the start of the next and comes down: two or three segments
   with ``contact`` False (one raised via point when the two ends nearly coincide). Pen-down
-  segments have ``contact`` True. Known limit: z is one quintic spline through 0 at the
-  pen-down via points and ``lift`` at the raised ones, so next to a lift it rings below the
-  sheet between pen-down via points (at most 36 % of ``lift`` on a–z of ``scripts``: 1.8 mm
-  with the default lift); use a sprung pen holder or a smaller lift.
+  segments have ``contact`` True. z is one quintic spline through 0 at the pen-down via
+  points and ``lift`` at the raised ones, so next to a lift it rings below the sheet
+  between pen-down via points (1.8 mm with a 5 mm lift on a–z of ``scripts``). Each
+  stroke therefore gets a touch-down and a lift-off point: one more pen-down via point
+  2 % of ``height`` from each end, on its end segment. With two zeros of z so close
+  together the spline's z' is nearly 0 where the pen meets the sheet (a near-double
+  knot), and the dip falls to 0.34 mm (7 % of the lift, in the dots of 'i' and 'j',
+  whose end segments are too short for the extra point).
 - **Timing**: `planner.mj.mjto` through all via points of the glyph, strokes and lifts in
   one problem (at rest at both ends), with the total duration = length of the via-point
   polyline / ``speed``. MJTO distributes that time as a minimum-jerk writer would: slower
   in tight curves, faster on straight runs (the two-thirds power law of handwriting
-  follows from it: inside strokes β = 0.31 per letter, median over a–z, against 0.28–0.31
+  follows from it: inside strokes β = 0.30 per letter, median over a–z, against 0.28–0.31
   on pen recordings; `planner.letters.power_law`). The default mean speed, 0.1 m/s, is a brisk
   hand on letters a few centimetres tall (pen recordings of cursive of that size run at
   0.1–0.2 m/s) and leaves a robot's limits far away. The stored via times are MJTO's, so
@@ -70,6 +74,8 @@ MIN_SPACING_FRACTION = 0.01
 #: A vertex within this fraction of ``height`` of the segment joining its neighbours (and
 #: between them) is dropped as collinear.
 COLLINEAR_FRACTION = 0.005
+#: Touch-down and lift-off points: this fraction of ``height`` from each stroke end.
+CONTACT_FRACTION = 0.02
 #: Residual budget of the de-quantizing spline, in units of the fonts' rounding noise.
 DEFAULT_SMOOTHING = 1.0
 #: Vertices turning by more than this (degrees) are corners: never smoothed.
@@ -253,6 +259,7 @@ def via_points(strokes: Iterable[np.ndarray], *, height: float, lift: float
     up = np.array([0.0, 0.0, lift])
     for stroke in strokes:
         thin = thin_stroke(stroke, min_spacing=min_spacing, collinear_tolerance=tolerance)
+        thin = _with_contact_points(thin, CONTACT_FRACTION * height, min_spacing)
         pts = np.column_stack([thin, np.zeros(len(thin))])
         if rows:
             end = rows[-1]
@@ -274,6 +281,26 @@ def via_points(strokes: Iterable[np.ndarray], *, height: float, lift: float
         rows.append(rows[0] + up)
         contact.append(False)
     return np.array(rows), np.array(contact, dtype=bool)
+
+
+def _with_contact_points(pts: np.ndarray, distance: float, min_spacing: float) -> np.ndarray:
+    """``pts`` with one more vertex ``distance`` from each end along its end segment (when
+    that segment is longer than 2·distance + min_spacing): the touch-down and lift-off
+    points (see the module docstring). ``distance`` 0: none."""
+    if len(pts) < 2 or distance <= 0:
+        return pts
+    out = [pts[0]]
+    first = pts[1] - pts[0]
+    length = np.linalg.norm(first)
+    if length > 2 * distance + min_spacing:
+        out.append(pts[0] + first * (distance / length))
+    out.extend(pts[1:-1])
+    last = pts[-1] - pts[-2]
+    length = np.linalg.norm(last)
+    if length > 2 * distance + min_spacing:
+        out.append(pts[-1] - last * (distance / length))
+    out.append(pts[-1])
+    return np.array(out)
 
 
 # ---------------------------------------------------------------------- primitives

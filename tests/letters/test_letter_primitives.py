@@ -90,14 +90,15 @@ def test_pen_lifts_between_strokes(letters, font, char):
 
 def test_pen_down_depth_is_bounded(letters):
     """The z spline rings below the sheet on pen-down segments next to a lift (a known
-    limit, in the README): measured at most 36 % of the lift for a–z ('t', 'y')."""
+    limit, in the README): with the touch-down and lift-off points, measured at most 7 %
+    of the lift on a–z (0.34 mm, the dot of 'j'); 36 % without them."""
     worst = 0.0
     for char in LOWER:
         prim = letters[char]
         _, t, values = dense(prim)
         mask = contact_mask(prim, t)
         worst = min(worst, values[0][mask, 2].min())
-    assert -0.4 * DEFAULT_LIFT < worst < 0
+    assert -0.08 * DEFAULT_LIFT < worst < 0
 
 
 @pytest.mark.parametrize("char", LOWER)
@@ -117,14 +118,16 @@ def test_within_the_stated_height(letters, font, char):
     assert down[:, 1].min() >= bottom - half - 1e-12
     assert x_min - half - 1e-12 <= down[:, 0].min() <= x_min + half + 1e-12
     assert down[:, 0].max() <= x_max + half + 1e-12
-    # The trajectory between them: within 5 % of the height of the font's box.
-    _, _, values = dense(prim, 1e-3)
-    y = values[0][:, 1]
-    assert y.max() <= top + 0.05 * HEIGHT
-    assert y.min() >= bottom - 0.05 * HEIGHT
-    x = values[0][:, 0]
-    assert x.min() >= x_min - 0.05 * HEIGHT
-    assert x.max() <= x_max + 0.05 * HEIGHT
+    # The trajectory: pen down within 5 % of the height of the font's box; pen up (the pen
+    # follows through past a stroke's end as it lifts) within 12 %.
+    _, t, values = dense(prim, 1e-3)
+    down = contact_mask(prim, t)
+    for mask, margin in ((down, 0.05), (np.ones_like(down), 0.12)):
+        x, y = values[0][mask, 0], values[0][mask, 1]
+        assert y.max() <= top + margin * HEIGHT
+        assert y.min() >= bottom - margin * HEIGHT
+        assert x.min() >= x_min - margin * HEIGHT
+        assert x.max() <= x_max + margin * HEIGHT
 
 
 @pytest.mark.parametrize("char", LOWER)
@@ -149,10 +152,16 @@ def test_raw_vertices_with_zero_smoothing(font):
     prim = letter_primitive(font, "l", height=HEIGHT, smoothing=0.0)
     glyph = font.glyph("l")
     scale = HEIGHT / font.cap_height
-    # Every via point is a font vertex exactly (integer in font units).
     units = np.column_stack([prim.points[:, 0] / scale + glyph.left,
                              font.base_line - prim.points[:, 1] / scale])
-    assert_allclose(units, np.round(units), atol=1e-9)
+    # Every via point is a font vertex exactly (integers in font units), but for the
+    # touch-down and lift-off points, 2 % of the height from the stroke's ends.
+    vertex = np.all(np.abs(units - np.round(units)) < 1e-9, axis=1)
+    assert vertex.sum() == len(units) - 2
+    assert not vertex[1] and not vertex[-2]
+    for i, j in ((1, 0), (-2, -1)):
+        gap = np.linalg.norm(prim.points[i] - prim.points[j])
+        assert gap == pytest.approx(0.02 * HEIGHT, rel=1e-9)
 
 
 @pytest.mark.parametrize("char", LOWER + " ")
@@ -262,3 +271,15 @@ def test_committed_example_library_is_up_to_date(letters):
         assert prim.contact.tolist() == fresh.contact.tolist()
     readme = (ROOT / "examples" / "libraries" / "scripts" / "README.txt").read_text()
     assert "planner letters build" in readme and "hershey-fonts" in readme
+
+
+def test_contact_points_are_what_keeps_the_pen_out_of_the_sheet(font, monkeypatch):
+    from planner.letters import build
+
+    monkeypatch.setattr(build, "CONTACT_FRACTION", 0.0)
+    worst = 0.0
+    for char in "ty":
+        prim = letter_primitive(font, char, height=HEIGHT)
+        _, t, values = dense(prim)
+        worst = min(worst, values[0][contact_mask(prim, t), 2].min())
+    assert worst < -0.3 * DEFAULT_LIFT

@@ -59,11 +59,23 @@ def test_via_points_join_strokes_by_lifts():
                np.array([[0.02, 0.0], [0.03, 0.0]]),
                np.array([[0.0301, 0.0], [0.04, 0.01]])]
     pts, contact = via_points(strokes, height=0.04, lift=0.005)
-    assert contact.tolist() == [True, True, False, False, False, True, False, False, True]
-    assert_allclose(pts[3], [0.01, 0.01, 0.005])
-    assert_allclose(pts[4], [0.02, 0.0, 0.005])
+    T, F = True, False
+    assert contact.tolist() == [T, T, T, T, F, F, F, T, T, T, F, F, T, T, T]
+    # Touch-down and lift-off points 2 % of the height (0.8 mm) from each stroke end.
+    assert_allclose(pts[:5], [[0, 0, 0], [0.0008, 0, 0], [0.01, 0, 0], [0.01, 0.0092, 0],
+                              [0.01, 0.01, 0]], atol=1e-15)
+    assert_allclose(pts[5], [0.01, 0.01, 0.005])
+    assert_allclose(pts[6], [0.02, 0.0, 0.005])
+    assert_allclose(pts[7:11, 0], [0.02, 0.0208, 0.0292, 0.03], atol=1e-15)
     # Ends 0.1 mm apart (< 1 % of the height): one raised point midway.
-    assert_allclose(pts[7], [0.03005, 0.0, 0.005])
+    assert_allclose(pts[11], [0.03005, 0.0, 0.005])
+    assert_allclose(pts[12], [0.0301, 0.0, 0.0])
+
+
+def test_short_end_segments_get_no_contact_points():
+    pts, contact = via_points([np.array([[0.0, 0.0], [0.001, 0.0], [0.001, 0.001]])],
+                              height=0.04, lift=0.005)
+    assert pts.shape == (3, 3) and contact.tolist() == [True, True]
 
 
 def test_single_dot_glyph_lifts_off():

@@ -97,8 +97,8 @@ def letters_exponents(smoothing=1.0, trim=0.2):
 
 
 def test_letters_exponent():
-    """Measured (README, "Letters"): per-letter median 0.31 (quartiles 0.25–0.37), pooled
-    0.25; the recordings give 0.28–0.32."""
+    """Measured (README, "Letters"): per-letter median 0.30 (quartiles 0.25–0.36), pooled
+    0.24; the recordings give 0.28–0.31."""
     pooled, each = letters_exponents()
     assert 0.27 < np.median(each) < 0.36
     assert 0.2 < pooled.beta < 0.33
@@ -106,7 +106,7 @@ def test_letters_exponent():
 
 
 def test_letters_exponent_needs_dequantized_vertices():
-    """Through the font's raw integer vertices the law is much weaker (pooled 0.19)."""
+    """Through the font's raw integer vertices the law is much weaker (pooled 0.18)."""
     raw, each_raw = letters_exponents(smoothing=0.0)
     smooth, each = letters_exponents()
     assert raw.beta < smooth.beta - 0.04
