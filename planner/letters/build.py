@@ -33,8 +33,8 @@ the baseline to the right, y up the sheet, z out of the sheet, metres):
   stroke therefore gets a touch-down and a lift-off point: one more pen-down via point
   2 % of ``height`` from each end, on its end segment. With two zeros of z so close
   together the spline's z' is nearly 0 where the pen meets the sheet (a near-double
-  knot), and the dip falls to 0.34 mm (7 % of the lift, in the dots of 'i' and 'j',
-  whose end segments are too short for the extra point).
+  knot): on pen-down segments z stays within −0.34 … +0.53 mm (−7 … +11 % of the
+  lift). The lifts themselves overshoot to at most twice ``lift``.
 - **Timing**: `planner.mj.mjto` through all via points of the glyph, strokes and lifts in
   one problem (at rest at both ends), with the total duration = length of the via-point
   polyline / ``speed``. MJTO distributes that time as a minimum-jerk writer would: slower

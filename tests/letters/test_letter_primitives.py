@@ -89,16 +89,21 @@ def test_pen_lifts_between_strokes(letters, font, char):
 
 
 def test_pen_down_depth_is_bounded(letters):
-    """The z spline rings below the sheet on pen-down segments next to a lift (a known
-    limit, in the README): with the touch-down and lift-off points, measured at most 7 %
-    of the lift on a–z (0.34 mm, the dot of 'j'); 36 % without them."""
-    worst = 0.0
+    """The z spline rings around the sheet on pen-down segments next to a lift (a known
+    limit, in the README): with the touch-down and lift-off points, measured within
+    −7 % … +11 % of the lift on a–z (−0.34 / +0.53 mm); −36 % without them. Lifts
+    overshoot to at most twice the lift height (9.5 mm)."""
+    low = high = top = 0.0
     for char in LOWER:
         prim = letters[char]
         _, t, values = dense(prim)
         mask = contact_mask(prim, t)
-        worst = min(worst, values[0][mask, 2].min())
-    assert -0.08 * DEFAULT_LIFT < worst < 0
+        low = min(low, values[0][mask, 2].min())
+        high = max(high, values[0][mask, 2].max())
+        top = max(top, values[0][:, 2].max())
+    assert -0.08 * DEFAULT_LIFT < low < 0
+    assert 0 < high < 0.12 * DEFAULT_LIFT
+    assert DEFAULT_LIFT < top < 2 * DEFAULT_LIFT
 
 
 @pytest.mark.parametrize("char", LOWER)
