@@ -46,9 +46,10 @@ def main():
 
 
 def _register() -> None:
-    from planner.cli import trajectory, view
+    from planner.cli import letters, trajectory, view
 
     main.add_command(trajectory.command)
+    main.add_command(letters.group)
     main.add_command(view.command)
 
 
