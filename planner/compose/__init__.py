@@ -1,2 +1,34 @@
 """Sequential composition (Ch. 4 of the seed): placed primitives joined by transitions,
-assembled into one minimum-jerk problem. Pure numerics: no file I/O."""
+assembled into one minimum-jerk problem. Pure numerics: no file I/O.
+
+Public API:
+    Placement, Transition, Item, Variability     what a show composes (`items`)
+    compose(items, *, method, start, end, variability, seed) -> Composition
+    Composition, TransitionInfo                  the result and per-transition diagnostics
+    expand_text(text, letters, *, height, spacing, origin, rotation) -> list[Item]
+"""
+
+from planner.compose.compose import METHODS, Composition, TransitionInfo, compose
+from planner.compose.items import (
+    DEFAULT_ALPHA,
+    TRANSITION_MODES,
+    Item,
+    Placement,
+    Transition,
+    Variability,
+)
+from planner.compose.text import expand_text
+
+__all__ = [
+    "DEFAULT_ALPHA",
+    "METHODS",
+    "TRANSITION_MODES",
+    "Composition",
+    "Item",
+    "Placement",
+    "Transition",
+    "TransitionInfo",
+    "Variability",
+    "compose",
+    "expand_text",
+]

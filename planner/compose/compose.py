@@ -1,0 +1,443 @@
+"""Sequential composition (Ch. 4 of the seed): placed primitives joined by transitions,
+solved as *one* minimum-jerk problem through all via points (§4.2).
+
+Semantics (the choices the seed leaves open):
+
+- Via points of an item: its primitive's via points, placed (`Placement`); when the
+  primitive's ``entry`` (``exit``) differs from its first (last) via point it is added
+  before (after) them, joined in the primitive's mean speed (path length / duration).
+  A transition is one segment from the last via point of an item to the first of the next.
+- Durations: inside an item its stored via durations times ``placement.time_scale``
+  (never re-optimized except by ``"mjto"``); transitions per `Transition`.
+- End conditions: the show starts with ``start`` and ends with ``end``; ``None`` takes the
+  first / last primitive's own (placed) condition — rest for primitives stored at rest.
+  Interior primitives' own end conditions are dropped: they join through the transitions
+  and the composed MJTF chooses the states there (§4.2).
+- v̄ of Eq. 4.1 is computed on the primitives' *own* (placed, time-scaled) trajectories:
+  it is the speed the transition should blend, and it then does not depend on the
+  transition durations being optimized. J_V (Eq. 4.2) is evaluated on the transition
+  segment of the *composed* trajectory, normalized by max(|v̄|, s̄/20)² (s̄ the mean speed
+  over the same halves: guards loops, whose mean velocity can vanish).
+- Eq. 4.3 uses the velocities of the primitives' own trajectories at the two ends of the
+  transition. When their mean is below s̄/10 (ends at rest: Eq. 4.3 would divide by ~0),
+  the mean speed s̄ replaces it. Every transition lasts at least the shorter of the two
+  neighbours' mean segment durations (coincident exit and entry points would otherwise
+  give 0 s).
+
+Methods (§4.4, Fig. 4.8–4.13): ``"assembly"`` (the primitives' own trajectories, placed,
+joined by point-to-point transitions with their neighbours' end states; non-fixed
+transition durations by Eq. 4.3), ``"approximated"`` (one MJTF, Eq. 4.3 durations),
+``"optimized"`` (one MJTF, Eq. 4.1–4.2 durations solved for together by L-BFGS-B on log
+durations with the exact adjoint gradient) and ``"mjto"`` (every via time free,
+`planner.mj.mjto`, with the total duration of ``"optimized"`` and its times as the start).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+
+from planner.compose._solve import Factored, transition_criterion
+from planner.compose.items import Item, Transition, Variability
+from planner.errors import InputError, SolverError
+from planner.mj import mjtf, mjto, point_to_point
+from planner.mj._validate import boundary
+from planner.mj.fixed_times import trajectory_from_states
+from planner.mj.trajectory import Trajectory
+
+METHODS = ("assembly", "approximated", "optimized", "mjto")
+
+#: Transition durations stay within this factor of their Eq. 4.3 start when optimized.
+OPTIMIZED_RANGE = 100.0
+
+#: Fallback thresholds of Eq. 4.1/4.3 (fractions of the neighbours' mean speed s̄).
+APPROX_SPEED_FLOOR = 0.1
+VBAR_FLOOR = 0.05
+
+
+@dataclass(frozen=True)
+class TransitionInfo:
+    """Diagnostics of the transition into item ``item``.
+
+    Attributes:
+        item: index of the item the transition leads into (≥ 1).
+        mode: the mode applied (``"fixed"``, ``"approximated"``, ``"optimized"``).
+        duration: the duration used, seconds (for ``"mjto"``: before re-timing).
+        approximated: Eq. 4.3's duration (with the fallbacks of the module doc), seconds.
+        mean_velocity: v̄ of Eq. 4.1, shape (3,), m/s.
+        mean_speed: s̄, the mean speed over the same halves, m/s.
+        jv: J_V of Eq. 4.2 on the composed transition segment, seconds.
+        distance: |x_entry − x_exit|, metres.
+    """
+
+    item: int
+    mode: str
+    duration: float
+    approximated: float
+    mean_velocity: np.ndarray
+    mean_speed: float
+    jv: float
+    distance: float
+
+
+@dataclass(frozen=True, eq=False)
+class Composition:
+    """A composed show (all in the workspace frame W, metres, seconds from 0).
+
+    Attributes:
+        trajectory: the composed `planner.mj.Trajectory`.
+        via_times: (n,) s; via_points: (n, 3) m; via_item: (n,) item index of each point.
+        segment_kind: (n−1,) ``"primitive"`` or ``"transition"``.
+        contact: (n−1,) bool, segment touches the work surface (pen down).
+        item_spans: (t0, t1) of each item, seconds.
+        transition_durations: (K−1,) s.
+        jerk_cost: ½∫‖x⃛‖² dt, m²/s⁵.
+        method: the method used; solve_seconds: wall time of the solve.
+        labels: the items' labels.
+        transitions: per-transition `TransitionInfo`.
+        info: solver diagnostics (dict: iterations, status, criterion, ...).
+    """
+
+    trajectory: Trajectory
+    via_times: np.ndarray
+    via_points: np.ndarray
+    via_item: np.ndarray
+    segment_kind: np.ndarray
+    contact: np.ndarray
+    item_spans: list
+    transition_durations: np.ndarray
+    jerk_cost: float
+    method: str
+    solve_seconds: float
+    labels: tuple = ()
+    transitions: tuple = ()
+    info: dict = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        """Total duration, seconds."""
+        return self.trajectory.duration
+
+    def scaled(self, speed: float) -> Composition:
+        """The same show performed ``speed`` times as fast (§4.5; exact): times divide by
+        ``speed``, derivative r multiplies by speedʳ, the jerk cost by speed⁵."""
+        try:
+            speed = float(speed)
+        except (TypeError, ValueError):
+            raise InputError("not a number", name="speed", value=speed) from None
+        if not np.isfinite(speed) or speed <= 0:
+            raise InputError("must be positive and finite", name="speed", value=speed,
+                             valid="> 0 (2 = twice as fast)")
+        tr = self.trajectory.scaled(self.trajectory.duration / speed)
+        return Composition(
+            trajectory=tr, via_times=self.via_times / speed, via_points=self.via_points,
+            via_item=self.via_item, segment_kind=self.segment_kind, contact=self.contact,
+            item_spans=[(a / speed, b / speed) for a, b in self.item_spans],
+            transition_durations=self.transition_durations / speed,
+            jerk_cost=tr.jerk_cost(), method=self.method,
+            solve_seconds=self.solve_seconds, labels=self.labels,
+            transitions=self.transitions, info={**self.info, "speed": speed})
+
+
+# --------------------------------------------------------------------- placing
+@dataclass
+class _Placed:
+    points: np.ndarray      # (n, 3) m, W
+    durations: np.ndarray   # (n-1,) s
+    contact: np.ndarray     # (n-1,) bool
+    start: tuple            # (v, a) in W
+    end: tuple
+    trajectory: Trajectory = None  # the primitive's own placed trajectory
+
+
+def _place(item: Item, index: int, rng, variability: Variability | None) -> _Placed:
+    prim, pl = item.primitive, item.placement
+    pts = np.asarray(prim.points)
+    h = np.diff(prim.times)
+    contact = (np.zeros(h.size, bool) if prim.contact is None
+               else np.asarray(prim.contact, bool))
+    length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    speed = length / prim.duration
+    scale_pts = max(float(np.max(np.abs(pts))), 1e-3)
+
+    def connector(a, b):
+        dist = float(np.linalg.norm(b - a))
+        return dist / speed if speed > 0 else float(np.mean(h))
+
+    if np.linalg.norm(prim.entry - pts[0]) > 1e-9 * scale_pts:
+        h = np.concatenate([[connector(prim.entry, pts[0])], h])
+        pts = np.vstack([prim.entry, pts])
+        contact = np.concatenate([[False], contact])
+    if np.linalg.norm(prim.exit - pts[-1]) > 1e-9 * scale_pts:
+        h = np.concatenate([h, [connector(pts[-1], prim.exit)]])
+        pts = np.vstack([pts, prim.exit])
+        contact = np.concatenate([contact, [False]])
+    placed = pl.points(prim, pts)
+    h = h * pl.time_scale
+    if variability is not None:
+        if variability.points > 0:
+            direction = rng.standard_normal(placed.shape)
+            direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+            radius = variability.points * rng.uniform(size=(placed.shape[0], 1)) ** (1 / 3)
+            placed = placed + radius * direction
+        if variability.times > 0:
+            total = h.sum()
+            h = h * (1.0 + rng.uniform(-variability.times, variability.times, h.size))
+            h *= total / h.sum()
+    start = (pl.vectors(prim.start[0], 1), pl.vectors(prim.start[1], 2))
+    end = (pl.vectors(prim.end[0], 1), pl.vectors(prim.end[1], 2))
+    return _Placed(placed, h, contact, start, end)
+
+
+def _own_trajectory(p: _Placed) -> Trajectory:
+    times = np.concatenate([[0.0], np.cumsum(p.durations)])
+    return mjtf(times, p.points, start=p.start, end=p.end)
+
+
+def _half_means(tr: Trajectory, first: bool):
+    """Displacement and path length over the first (or second) half of ``tr``."""
+    t0, t1 = tr.start_time, tr.end_time
+    mid = 0.5 * (t0 + t1)
+    a, b = (t0, mid) if first else (mid, t1)
+    disp = tr.eval(b)[0] - tr.eval(a)[0]
+    # Path length: Gauss–Legendre on every segment overlapping [a, b].
+    nodes, weights = np.polynomial.legendre.leggauss(8)
+    br = tr.breaks
+    edges = np.unique(np.concatenate([[a, b], br[(br > a) & (br < b)]]))
+    lo, hi = edges[:-1], edges[1:]
+    t = (0.5 * (hi - lo)[:, None] * (nodes[None, :] + 1) + lo[:, None]).ravel()
+    w = (0.5 * (hi - lo)[:, None] * weights[None, :]).ravel()
+    length = float(np.sum(w * np.linalg.norm(tr.eval(t, 1), axis=1)))
+    return disp, length
+
+
+# ------------------------------------------------------------------ validation
+def _check_items(items) -> list[Item]:
+    if isinstance(items, Item):
+        items = [items]
+    if not isinstance(items, Sequence) or isinstance(items, str):
+        raise InputError("must be a list of Item", name="items",
+                         value=type(items).__name__)
+    if len(items) == 0:
+        raise InputError("nothing to compose", name="items", value=0,
+                         valid="at least one Item")
+    for i, it in enumerate(items):
+        if not isinstance(it, Item):
+            raise InputError("must be an Item", name="items", index=i,
+                             value=type(it).__name__)
+    return list(items)
+
+
+# ------------------------------------------------------------------ the solve
+def compose(items, *, method: str = "optimized", start=None, end=None,
+            variability: Variability | None = None, seed=None,
+            mjto_method: str = "newton") -> Composition:
+    """Composes placed primitives into one trajectory (Ch. 4; semantics in the module doc).
+
+    Args:
+        items: the `Item` sequence, in order of performance.
+        method: ``"assembly"``, ``"approximated"``, ``"optimized"`` or ``"mjto"``.
+        start, end: ``None`` (the first / last primitive's own placed condition) or a
+            ``(velocity, acceleration)`` pair (m/s, m/s²) at the show's first / last point.
+        variability: optional `Variability`; ``seed`` (int) makes it reproducible.
+        mjto_method: the `planner.mj.mjto` method of ``"mjto"``.
+
+    Returns:
+        The `Composition`.
+
+    Raises:
+        InputError: bad items, method, end conditions (named, with the index).
+        SolverError: the transition optimization or MJTO failed.
+    """
+    items = _check_items(items)
+    if method not in METHODS:
+        raise InputError("unknown method", name="method", value=method,
+                         valid=", ".join(METHODS))
+    if variability is not None and not isinstance(variability, Variability):
+        raise InputError("must be a Variability or None", name="variability",
+                         value=type(variability).__name__)
+    began = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    placed = [_place(it, i, rng, variability) for i, it in enumerate(items)]
+    show_start = placed[0].start if start is None else boundary(start, 3, "start")
+    show_end = placed[-1].end if end is None else boundary(end, 3, "end")
+    if method == "assembly":
+        for name, given, own in (("start", start, placed[0].start),
+                                 ("end", end, placed[-1].end)):
+            if given is not None and any(
+                    np.max(np.abs(np.asarray(g) - o)) > 1e-12 for g, o in
+                    zip(boundary(given, 3, name), own, strict=True)):
+                raise InputError("'assembly' keeps the primitives' own end conditions; "
+                                 "this one differs from the primitive's", name=name,
+                                 value=given)
+    count = len(items)
+    for p in placed:
+        p.trajectory = _own_trajectory(p)
+    # Transition modes.
+    modes, alphas, contacts = [], [], []
+    for k in range(1, count):
+        tr = items[k].transition or Transition(
+            mode="optimized" if method in ("optimized", "mjto") else "approximated")
+        mode = tr.mode
+        if mode == "optimized" and method in ("assembly", "approximated"):
+            mode = "approximated"
+        modes.append(mode)
+        alphas.append(tr.alpha)
+        contacts.append(bool(placed[k - 1].contact[-1] and placed[k].contact[0])
+                        if tr.contact is None else bool(tr.contact))
+    # Eq. 4.1 and 4.3 from the primitives' own trajectories.
+    vbar, sbar, approx, dist = [], [], [], []
+    for k in range(1, count):
+        p1, p2 = placed[k - 1], placed[k]
+        d1, l1 = _half_means(p1.trajectory, first=False)
+        d2, l2 = _half_means(p2.trajectory, first=True)
+        half = 0.5 * (p1.trajectory.duration + p2.trajectory.duration)
+        v = (d1 + d2) / half
+        s = (l1 + l2) / half
+        vbar.append(v)
+        sbar.append(s)
+        gap = float(np.linalg.norm(p2.points[0] - p1.points[-1]))
+        dist.append(gap)
+        ends = 0.5 * float(np.linalg.norm(p1.trajectory.info.velocities[-1]
+                                          + p2.trajectory.info.velocities[0]))
+        speed = ends if ends >= APPROX_SPEED_FLOOR * s else s
+        floor = min(float(np.mean(p1.durations)), float(np.mean(p2.durations)))
+        approx.append(max(gap / speed, floor) if speed > 0 else floor)
+    tau = np.array([items[k].transition.duration if modes[k - 1] == "fixed" else
+                    approx[k - 1] for k in range(1, count)], dtype=float)
+    vbar = np.array(vbar).reshape(-1, 3)
+    sbar = np.array(sbar)
+    norm2 = np.maximum(np.linalg.norm(vbar, axis=1) if count > 1 else np.zeros(0),
+                       VBAR_FLOOR * sbar) ** 2
+    alphas = np.array(alphas)
+    # Global via points.
+    points = np.vstack([p.points for p in placed])
+    via_item = np.concatenate([np.full(p.points.shape[0], i) for i, p in enumerate(placed)])
+    seg_kind, seg_contact, h_parts, tseg = [], [], [], []
+    offset = 0
+    for i, p in enumerate(placed):
+        if i > 0:
+            seg_kind.append(["transition"])
+            seg_contact.append([contacts[i - 1]])
+            h_parts.append(None)
+            tseg.append(offset - 1)
+        m = p.durations.size
+        seg_kind.append(["primitive"] * m)
+        seg_contact.append(list(p.contact))
+        h_parts.append(p.durations)
+        offset += p.points.shape[0]
+    tseg = np.array(tseg, dtype=int)
+    segment_kind = np.array(sum(seg_kind, []))
+    contact = np.array(sum(seg_contact, []), dtype=bool)
+
+    def durations(t):
+        h = np.empty(points.shape[0] - 1)
+        it = iter(t)
+        pos = 0
+        for part in h_parts:
+            if part is None:
+                h[pos] = next(it)
+                pos += 1
+            else:
+                h[pos:pos + part.size] = part
+                pos += part.size
+        return h
+
+    info: dict = {}
+    free = np.array([m == "optimized" for m in modes], dtype=bool)
+    if method in ("optimized", "mjto") and free.any():
+        tau, info = _optimize(tau, free, durations, points, show_start, show_end, tseg,
+                              vbar, norm2, alphas)
+    h = durations(tau)
+    times = np.concatenate([[0.0], np.cumsum(h)])
+    if method == "assembly":
+        trajectory = _assemble(placed, tau)
+    else:
+        fac = Factored(h, points, show_start, show_end)
+        trajectory = trajectory_from_states(times, fac.z, "banded")
+    if method == "mjto":
+        t_mjto = time.perf_counter()
+        trajectory = mjto(points, times[-1], start=show_start, end=show_end, times=times,
+                          method=mjto_method)
+        info = {**info, "mjto": trajectory.info, "mjto_seconds":
+                time.perf_counter() - t_mjto}
+        times = trajectory.breaks.copy()
+    jv = np.zeros(len(tau))
+    if count > 1 and method != "assembly":
+        fac_final = Factored(np.diff(times), points, show_start, show_end)
+        _, jv, _ = transition_criterion(fac_final, tseg, vbar, norm2, alphas,
+                                        gradient=False)
+    starts = np.concatenate([[0], np.cumsum([p.points.shape[0] for p in placed])])
+    spans = [(float(times[starts[i]]), float(times[starts[i + 1] - 1]))
+             for i in range(count)]
+    tdur = np.array([times[s + 1] - times[s] for s in tseg])
+    transitions = tuple(
+        TransitionInfo(item=k, mode=modes[k - 1], duration=float(tau[k - 1]),
+                       approximated=float(approx[k - 1]), mean_velocity=vbar[k - 1],
+                       mean_speed=float(sbar[k - 1]), jv=float(jv[k - 1]),
+                       distance=float(dist[k - 1]))
+        for k in range(1, count))
+    elapsed = time.perf_counter() - began
+    return Composition(
+        trajectory=trajectory, via_times=times, via_points=points, via_item=via_item,
+        segment_kind=segment_kind, contact=contact, item_spans=spans,
+        transition_durations=tdur, jerk_cost=trajectory.jerk_cost(), method=method,
+        solve_seconds=elapsed, labels=tuple(it.label for it in items),
+        transitions=transitions, info=info)
+
+
+def _assemble(placed: list[_Placed], tau: np.ndarray) -> Trajectory:
+    """Pure assembly: own trajectories joined by point-to-point transitions."""
+    parts = []
+    t = 0.0
+    for i, p in enumerate(placed):
+        own = p.trajectory
+        if i > 0:
+            prev = placed[i - 1].trajectory
+            bridge = point_to_point(
+                prev.info.positions[-1], own.info.positions[0], tau[i - 1],
+                start=(prev.info.velocities[-1], prev.info.accelerations[-1]),
+                end=(own.info.velocities[0], own.info.accelerations[0]))
+            parts.append(bridge.shifted(t))
+            t += bridge.duration
+        parts.append(own.shifted(t))
+        t += own.duration
+    breaks = np.concatenate([parts[0].breaks] + [q.breaks[1:] for q in parts[1:]])
+    coeffs = np.concatenate([q.coefficients for q in parts])
+    return Trajectory(breaks, coeffs)
+
+
+def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas):
+    """Eq. 4.2 summed over the transitions, minimized over the log durations of the
+    ``free`` ones together: L-BFGS-B with the exact adjoint gradient."""
+    tau = tau0.copy()
+    u0 = np.log(tau0[free])
+    evaluations = [0]
+
+    def fun(u):
+        evaluations[0] += 1
+        tau[free] = np.exp(u)
+        fac = Factored(durations(tau), points, start, end)
+        phi, _, grad = transition_criterion(fac, tseg, vbar, norm2, alphas)
+        return phi, (grad * tau)[free]
+
+    phi0, g0 = fun(u0)
+    bounds = [(u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)) for u in u0]
+    res = minimize(fun, u0, jac=True, method="L-BFGS-B", bounds=bounds,
+                   options={"maxiter": 500, "ftol": 1e-13, "gtol": 1e-9 * max(phi0, 1e-12),
+                            "maxcor": 20})
+    if not np.all(np.isfinite(res.x)):
+        raise SolverError(f"the transition optimization failed: {res.message}",
+                          result=res)
+    tau[free] = np.exp(res.x)
+    at_bound = np.isclose(res.x, [b[0] for b in bounds]) | np.isclose(
+        res.x, [b[1] for b in bounds])
+    info = {"iterations": int(res.nit), "evaluations": evaluations[0],
+            "status": str(res.message), "success": bool(res.success),
+            "criterion": float(res.fun), "initial_criterion": float(phi0),
+            "at_bound": np.flatnonzero(at_bound).tolist()}
+    return tau, info
