@@ -39,7 +39,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
 
 from planner.compose._solve import Factored, transition_criterion
 from planner.compose.items import Item, Transition, Variability
@@ -56,6 +55,9 @@ OPTIMIZED_RANGE = 100.0
 
 #: Fallback thresholds of Eq. 4.1/4.3 (fractions of the neighbours' mean speed s̄).
 APPROX_SPEED_FLOOR = 0.1
+
+#: Iteration limit of the transition optimization.
+OPTIMIZE_MAX_ITERATIONS = 500
 VBAR_FLOOR = 0.05
 
 
@@ -198,21 +200,22 @@ def _own_trajectory(p: _Placed) -> Trajectory:
     return mjtf(times, p.points, start=p.start, end=p.end)
 
 
-def _half_means(tr: Trajectory, first: bool):
-    """Displacement and path length over the first (or second) half of ``tr``."""
+def _halves(tr: Trajectory):
+    """Displacements and path lengths over the first and second halves of ``tr``:
+    ((d_first, d_second) (2, 3) m, (l_first, l_second) (2,) m). Path lengths by 8-point
+    Gauss–Legendre on every piece between breaks and the midpoint."""
     t0, t1 = tr.start_time, tr.end_time
     mid = 0.5 * (t0 + t1)
-    a, b = (t0, mid) if first else (mid, t1)
-    disp = tr.eval(b)[0] - tr.eval(a)[0]
-    # Path length: Gauss–Legendre on every segment overlapping [a, b].
+    x = tr.eval(np.array([t0, mid, t1]))
     nodes, weights = np.polynomial.legendre.leggauss(8)
-    br = tr.breaks
-    edges = np.unique(np.concatenate([[a, b], br[(br > a) & (br < b)]]))
+    edges = np.unique(np.concatenate([tr.breaks, [mid]]))
     lo, hi = edges[:-1], edges[1:]
-    t = (0.5 * (hi - lo)[:, None] * (nodes[None, :] + 1) + lo[:, None]).ravel()
-    w = (0.5 * (hi - lo)[:, None] * weights[None, :]).ravel()
-    length = float(np.sum(w * np.linalg.norm(tr.eval(t, 1), axis=1)))
-    return disp, length
+    t = (0.5 * (hi - lo)[:, None] * (nodes[None, :] + 1) + lo[:, None])
+    w = 0.5 * (hi - lo)[:, None] * weights[None, :]
+    speed = np.linalg.norm(tr.eval(t.ravel(), 1), axis=1).reshape(t.shape)
+    first = lo < mid
+    lengths = np.array([np.sum((w * speed)[first]), np.sum((w * speed)[~first])])
+    return np.diff(x, axis=0), lengths
 
 
 # ------------------------------------------------------------------ validation
@@ -291,10 +294,11 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
                         if tr.contact is None else bool(tr.contact))
     # Eq. 4.1 and 4.3 from the primitives' own trajectories.
     vbar, sbar, approx, dist = [], [], [], []
+    halves = [_halves(p.trajectory) for p in placed] if count > 1 else []
     for k in range(1, count):
         p1, p2 = placed[k - 1], placed[k]
-        d1, l1 = _half_means(p1.trajectory, first=False)
-        d2, l2 = _half_means(p2.trajectory, first=True)
+        d1, l1 = halves[k - 1][0][1], halves[k - 1][1][1]
+        d2, l2 = halves[k][0][0], halves[k][1][0]
         half = 0.5 * (p1.trajectory.duration + p2.trajectory.duration)
         v = (d1 + d2) / half
         s = (l1 + l2) / half
@@ -412,32 +416,70 @@ def _assemble(placed: list[_Placed], tau: np.ndarray) -> Trajectory:
 
 
 def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas):
-    """Eq. 4.2 summed over the transitions, minimized over the log durations of the
-    ``free`` ones together: L-BFGS-B with the exact adjoint gradient."""
+    """Eq. 4.2 summed over the transitions, minimized over the log durations u = log τ of
+    the ``free`` ones together: BFGS (dense inverse-Hessian update, K−1 ≤ a few hundred
+    variables) with the exact adjoint gradient, an Armijo backtracking line search, and
+    u kept within ±log(OPTIMIZED_RANGE) of its Eq. 4.3 start (projected steps)."""
     tau = tau0.copy()
-    u0 = np.log(tau0[free])
-    evaluations = [0]
+    u = np.log(tau0[free])
+    lo, hi = u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)
+    evaluations = 0
 
     def fun(u):
-        evaluations[0] += 1
+        nonlocal evaluations
+        evaluations += 1
         tau[free] = np.exp(u)
         fac = Factored(durations(tau), points, start, end)
         phi, _, grad = transition_criterion(fac, tseg, vbar, norm2, alphas)
         return phi, (grad * tau)[free]
 
-    phi0, g0 = fun(u0)
-    bounds = [(u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)) for u in u0]
-    res = minimize(fun, u0, jac=True, method="L-BFGS-B", bounds=bounds,
-                   options={"maxiter": 500, "ftol": 1e-13, "gtol": 1e-9 * max(phi0, 1e-12),
-                            "maxcor": 20})
-    if not np.all(np.isfinite(res.x)):
-        raise SolverError(f"the transition optimization failed: {res.message}",
-                          result=res)
-    tau[free] = np.exp(res.x)
-    at_bound = np.isclose(res.x, [b[0] for b in bounds]) | np.isclose(
-        res.x, [b[1] for b in bounds])
-    info = {"iterations": int(res.nit), "evaluations": evaluations[0],
-            "status": str(res.message), "success": bool(res.success),
-            "criterion": float(res.fun), "initial_criterion": float(phi0),
-            "at_bound": np.flatnonzero(at_bound).tolist()}
+    phi, g = fun(u)
+    phi0 = phi
+    inv = np.eye(u.size)
+    status, success, it = "iteration limit", False, 0
+    # Φ is a sum of durations in seconds: converged when no step gains more than a
+    # relative 1e-12, or the projected gradient of every log duration is below 1e-9 Φ.
+    gtol = 1e-9 * max(phi0, 1e-300)
+    for it in range(1, OPTIMIZE_MAX_ITERATIONS + 1):
+        pg = np.where(((u <= lo) & (g > 0)) | ((u >= hi) & (g < 0)), 0.0, g)
+        if np.max(np.abs(pg)) <= gtol:
+            status, success = "gradient below tolerance", True
+            break
+        step = -inv @ pg
+        if step @ pg >= 0:  # not a descent direction: restart from steepest descent
+            inv = np.eye(u.size)
+            step = -pg
+        # Log durations: a step of more than 2 (×7.4) at once is never trusted.
+        step *= min(1.0, 2.0 / np.max(np.abs(step)))
+        t = 1.0
+        while True:
+            u_new = np.clip(u + t * step, lo, hi)
+            phi_new, g_new = fun(u_new)
+            if phi_new <= phi + 1e-4 * (g @ (u_new - u)) or t < 1e-10:
+                break
+            t *= 0.5
+        if t < 1e-10:
+            status, success = "line search made no progress", True
+            break
+        s, y = u_new - u, g_new - g
+        gained = phi - phi_new
+        u, phi, g = u_new, phi_new, g_new
+        sy = s @ y
+        if sy > 1e-16 * (s @ s) ** 0.5 * (y @ y) ** 0.5:
+            if it == 1:
+                inv *= sy / (y @ y)
+            rho = 1.0 / sy
+            a = np.eye(u.size) - rho * np.outer(s, y)
+            inv = a @ inv @ a.T + rho * np.outer(s, s)
+        if gained <= 1e-13 * abs(phi):
+            status, success = "no further decrease", True
+            break
+    tau[free] = np.exp(u)
+    at_bound = np.flatnonzero((u <= lo) | (u >= hi)).tolist()
+    info = {"iterations": it, "evaluations": evaluations, "status": status,
+            "success": success, "criterion": float(phi), "initial_criterion": float(phi0),
+            "gradient": g.copy(), "at_bound": at_bound}
+    if not success:
+        raise SolverError(f"the transition optimization did not converge in {it} "
+                          f"iterations (Φ {phi0:.6g} → {phi:.6g} s)", result=info)
     return tau, info

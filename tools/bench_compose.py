@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""Benchmark of sequential composition (Ch. 4): every method at 5 and 60 primitives.
+
+    python tools/bench_compose.py           # 5 and 60 primitives, all four methods
+    python tools/bench_compose.py --quick   # 5 primitives only
+
+Prints, never asserts. Synthetic, seeded primitives: smooth random curves (a few
+harmonics, 0.1 m across) through 20 via points over about 1 s, at rest at both ends, with
+their own MJTO via times (as a library stores them, §4.1); placed 0.15 m apart along x.
+For each method: the solve time (minimum over repetitions, methods interleaved), the
+duration, the jerk cost and its ratio to ``"mjto"`` (computed in the same run; the
+seed's reference of §4.4).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from planner.compose import METHODS, Item, Placement, compose
+from planner.mj import chord_times, mjto
+from planner.primitives import Primitive
+
+
+def synthetic_primitive(rng, name: str, n: int = 20) -> Primitive:
+    s = np.linspace(0.0, 1.0, n)
+    pts = np.zeros((n, 3))
+    for axis in range(2):
+        for k in range(1, 4):
+            pts[:, axis] += rng.normal() * 0.05 / k * np.sin(k * np.pi * s + rng.uniform(0, 6))
+    pts[:, 2] = 0.01 * rng.normal() * np.sin(np.pi * s)
+    pts[:, 0] += 0.1 * s
+    duration = rng.uniform(0.8, 1.2)
+    times = mjto(pts, duration, times=chord_times(pts, duration), method="newton").breaks
+    return Primitive(name=name, times=times, points=pts, frame="writing_plane")
+
+
+def show(rng, count: int) -> list[Item]:
+    return [Item(primitive=synthetic_primitive(rng, f"p{i}"),
+                 placement=Placement(translation=[0.15 * i, 0.0, 0.0]))
+            for i in range(count)]
+
+
+def bench(count: int, repeat: int, rng) -> None:
+    items = show(rng, count)
+    n = sum(it.primitive.num_via_points for it in items)
+    print(f"\n{count} primitives, {n} via points")
+    results = {m: compose(items, method=m) for m in METHODS}  # warm-up and results
+    best = dict.fromkeys(METHODS, np.inf)
+    for _ in range(repeat):
+        for m in METHODS:
+            began = time.perf_counter()
+            compose(items, method=m)
+            best[m] = min(best[m], time.perf_counter() - began)
+    ref = results["mjto"].jerk_cost
+    print(f"{'method':>13} {'ms':>9} {'duration s':>11} {'jerk m²/s⁵':>12} {'÷ mjto':>7}")
+    for m in METHODS:
+        c = results[m]
+        print(f"{m:>13} {best[m] * 1e3:9.2f} {c.duration:11.4f} {c.jerk_cost:12.5g} "
+              f"{c.jerk_cost / ref:7.3f}")
+    opt = results["optimized"].info
+    print(f"optimized: {opt['iterations']} BFGS iterations, {opt['evaluations']} "
+          f"MJTF+adjoint evaluations ({opt['status']}); mjto: "
+          f"{results['mjto'].info['mjto'].method}, {results['mjto'].info['mjto_seconds']:.3f} s")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="5 primitives only")
+    args = parser.parse_args()
+    rng = np.random.default_rng(20261215)
+    bench(5, 5, rng)
+    if not args.quick:
+        bench(60, 2, rng)
+
+
+if __name__ == "__main__":
+    main()
