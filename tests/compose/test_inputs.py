@@ -1,0 +1,110 @@
+"""Bad inputs give InputErrors naming what is wrong and where."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from compose_shapes import line
+
+from planner.compose import Composition, Item, Placement, Transition, Variability, compose
+from planner.errors import InputError
+
+BAD_PLACEMENTS = [
+    ({"translation": [0, 0]}, "placement.translation"),
+    ({"translation": [0, np.nan, 0]}, "placement.translation"),
+    ({"rotation": np.eye(2)}, "placement.rotation"),
+    ({"rotation": [[1, 0.1, 0], [0, 1, 0], [0, 0, 1]]}, "placement.rotation"),
+    ({"rotation": np.diag([1.0, -1.0, 1.0])}, "placement.rotation"),
+    ({"scale": 0.0}, "placement.scale"),
+    ({"scale": "big"}, "placement.scale"),
+    ({"time_scale": -2.0}, "placement.time_scale"),
+    ({"time_scale": np.inf}, "placement.time_scale"),
+]
+
+
+@pytest.mark.parametrize("kwargs, name", BAD_PLACEMENTS,
+                         ids=[f"{n}-{i}" for i, (_, n) in enumerate(BAD_PLACEMENTS)])
+def test_bad_placement(kwargs, name):
+    with pytest.raises(InputError) as err:
+        Placement(**kwargs)
+    assert err.value.name == name
+
+
+BAD_TRANSITIONS = [
+    ({"mode": "fast"}, "transition.mode"),
+    ({"mode": "fixed"}, "transition.duration"),
+    ({"mode": "fixed", "duration": 0.0}, "transition.duration"),
+    ({"mode": "approximated", "duration": 1.0}, "transition.duration"),
+    ({"alpha": 0.0}, "transition.alpha"),
+    ({"alpha": 1.5}, "transition.alpha"),
+    ({"contact": "yes"}, "transition.contact"),
+]
+
+
+@pytest.mark.parametrize("kwargs, name", BAD_TRANSITIONS,
+                         ids=[f"{n}-{i}" for i, (_, n) in enumerate(BAD_TRANSITIONS)])
+def test_bad_transition(kwargs, name):
+    with pytest.raises(InputError) as err:
+        Transition(**kwargs)
+    assert err.value.name == name
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"points": -0.001}, "variability.points"), ({"times": 1.0}, "variability.times"),
+    ({"times": -0.1}, "variability.times"), ({"points": "x"}, "variability.points"),
+], ids=["points<0", "times=1", "times<0", "points-text"])
+def test_bad_variability(kwargs, name):
+    with pytest.raises(InputError) as err:
+        Variability(**kwargs)
+    assert err.value.name == name
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"primitive": "line"}, "item.primitive"),
+    ({"placement": np.eye(3)}, "item.placement"),
+    ({"transition": 0.5}, "item.transition"),
+    ({"label": 3}, "item.label"),
+], ids=["primitive", "placement", "transition", "label"])
+def test_bad_item(kwargs, name):
+    with pytest.raises(InputError) as err:
+        Item(**{"primitive": line(), **kwargs})
+    assert err.value.name == name
+
+
+def test_bad_compose_arguments():
+    item = Item(primitive=line())
+    with pytest.raises(InputError) as err:
+        compose([], method="optimized")
+    assert err.value.name == "items"
+    with pytest.raises(InputError) as err:
+        compose([item, "loop"])
+    assert err.value.name == "items" and err.value.index == 1
+    with pytest.raises(InputError) as err:
+        compose("line")
+    assert err.value.name == "items"
+    with pytest.raises(InputError) as err:
+        compose([item], method="best")
+    assert err.value.name == "method"
+    with pytest.raises(InputError) as err:
+        compose([item], start=(np.zeros(2), np.zeros(3)))
+    assert err.value.name == "start velocity"
+    with pytest.raises(InputError) as err:
+        compose([item], end=np.zeros(3))
+    assert err.value.name == "end"
+    with pytest.raises(InputError) as err:
+        compose([item], variability=0.1)
+    assert err.value.name == "variability"
+    with pytest.raises(InputError) as err:
+        compose([item, item], method="assembly", start=(np.ones(3), np.zeros(3)))
+    assert err.value.name == "start"
+    # Rest matches the primitive's own (rest) start: accepted.
+    assert isinstance(compose([item, item], method="assembly",
+                              start=(np.zeros(3), np.zeros(3))), Composition)
+
+
+def test_bad_speed():
+    c = compose([Item(primitive=line())], method="approximated")
+    for speed in (0.0, -1.0, np.nan, "fast"):
+        with pytest.raises(InputError) as err:
+            c.scaled(speed)
+        assert err.value.name == "speed"
