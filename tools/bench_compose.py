@@ -7,7 +7,7 @@
 Prints, never asserts. Synthetic, seeded primitives: smooth random curves (a few
 harmonics, 0.1 m across) through 20 via points over about 1 s, at rest at both ends, with
 their own MJTO via times (as a library stores them, §4.1); placed 0.15 m apart along x.
-For each method: the solve time (minimum over repetitions, methods interleaved), the
+For each method: the solve time (minimum over repetitions, methods interleaved; MJTO once), the
 duration, the jerk cost and its ratio to ``"mjto"`` (computed in the same run; the
 seed's reference of §4.4).
 """
@@ -43,37 +43,45 @@ def show(rng, count: int) -> list[Item]:
             for i in range(count)]
 
 
-def bench(count: int, repeat: int, rng) -> None:
+def bench(count: int, repeat: int, rng, mjto_method: str) -> None:
     items = show(rng, count)
     n = sum(it.primitive.num_via_points for it in items)
     print(f"\n{count} primitives, {n} via points")
-    results = {m: compose(items, method=m) for m in METHODS}  # warm-up and results
-    best = dict.fromkeys(METHODS, np.inf)
+    fast = [m for m in METHODS if m != "mjto"]
+    results = {m: compose(items, method=m) for m in fast}  # warm-up and results
+    best = dict.fromkeys(fast, np.inf)
     for _ in range(repeat):
-        for m in METHODS:
+        for m in fast:
             began = time.perf_counter()
             compose(items, method=m)
             best[m] = min(best[m], time.perf_counter() - began)
-    ref = results["mjto"].jerk_cost
-    print(f"{'method':>13} {'ms':>9} {'duration s':>11} {'jerk m²/s⁵':>12} {'÷ mjto':>7}")
+    # MJTO once: it is the slow reference.
+    results["mjto"] = compose(items, method="mjto", mjto_method=mjto_method)
+    best["mjto"] = results["mjto"].solve_seconds
+    ref = results["mjto"]
+    print(f"{'method':>13} {'ms':>10} {'duration s':>11} {'jerk m²/s⁵':>12} {'÷ mjto':>7} "
+          f"{'J·T⁵ ÷ mjto':>12}")
     for m in METHODS:
         c = results[m]
-        print(f"{m:>13} {best[m] * 1e3:9.2f} {c.duration:11.4f} {c.jerk_cost:12.5g} "
-              f"{c.jerk_cost / ref:7.3f}")
+        scale_free = c.jerk_cost * c.duration**5 / (ref.jerk_cost * ref.duration**5)
+        print(f"{m:>13} {best[m] * 1e3:10.2f} {c.duration:11.4f} {c.jerk_cost:12.5g} "
+              f"{c.jerk_cost / ref.jerk_cost:7.3f} {scale_free:12.3f}")
     opt = results["optimized"].info
-    print(f"optimized: {opt['iterations']} BFGS iterations, {opt['evaluations']} "
-          f"MJTF+adjoint evaluations ({opt['status']}); mjto: "
-          f"{results['mjto'].info['mjto'].method}, {results['mjto'].info['mjto_seconds']:.3f} s")
+    print(f"optimized: {opt['iterations']} Newton iterations, {opt['evaluations']} "
+          f"evaluations ({opt['status']}); mjto: {ref.info['mjto'].method}, "
+          f"{ref.info['mjto_seconds']:.3f} s of the {best['mjto']:.3f} s")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="5 primitives only")
+    parser.add_argument("--mjto-method", default="newton",
+                        help="planner.mj.mjto method of the reference (default newton)")
     args = parser.parse_args()
     rng = np.random.default_rng(20261215)
-    bench(5, 5, rng)
+    bench(5, 5, rng, args.mjto_method)
     if not args.quick:
-        bench(60, 2, rng)
+        bench(60, 3, rng, args.mjto_method)
 
 
 if __name__ == "__main__":

@@ -125,7 +125,8 @@ class Factored:
 
 
 def transition_criterion(fac: Factored, seg: np.ndarray, vbar: np.ndarray,
-                         norm2: np.ndarray, alpha: np.ndarray, *, gradient: bool = True):
+                         norm2: np.ndarray, alpha: np.ndarray, *, gradient: bool = True,
+                         hessian: bool = False):
     """Φ = Σ α J_V + (1 − α) τ over transition segments ``seg`` and dΦ/dτ (exact).
 
     Args:
@@ -136,7 +137,8 @@ def transition_criterion(fac: Factored, seg: np.ndarray, vbar: np.ndarray,
         alpha: weights (k,).
 
     Returns:
-        (Φ, J_V (k,), dΦ/dτ (k,)) — the gradient only when ``gradient``.
+        (Φ, J_V (k,), dΦ/dτ (k,)) — the gradient only when ``gradient``; with ``hessian``
+        a fourth entry, d²Φ/dτ² (k, k), exact (see `_hessian`).
     """
     h = fac.h[seg]
     y = fac.segment_states(seg)  # (6, k, d)
@@ -170,4 +172,58 @@ def transition_criterion(fac: Factored, seg: np.ndarray, vbar: np.ndarray,
            + np.einsum("kd,kd->k", lam[seg - 1, 1], mixed[2])
            + np.einsum("kd,kd->k", lam[seg, 0], mixed[4])
            + np.einsum("kd,kd->k", lam[seg, 1], mixed[5]))
-    return phi, jv, direct - adj
+    grad = direct - adj
+    if not hessian:
+        return phi, jv, grad
+    return phi, jv, grad, _hessian(fac, seg, h, y, my, ky, key, mixed, lam, norm2, alpha)
+
+
+_FREE = np.array([1, 2, 4, 5])  # v0, a0, v1, a1 of a segment's end states
+
+
+def _hessian(fac, seg, h, y, my, ky, key, mixed, lam, norm2, alpha):
+    """d²Φ/dτ_j dτ_k by the Lagrangian L = Φ + μᵀ∇_u F (μ = −λ, F quadratic in u):
+
+        ∇²Φ = L_ττ + L_τu S + Sᵀ L_uτ + Sᵀ L_uu S,   S = du/dτ = −H⁻¹ ∂_τ∇_u F.
+
+    Every term but S is local to a transition segment (transitions share no via point:
+    an item has at least one segment); S costs one solve with k·d right-hand sides.
+    """
+    k, d = seg.size, fac.z.shape[2]
+    q = fac.q
+    e = _POW
+    w = alpha / norm2  # weight of V in Φ, (k,)
+    mu = np.zeros((6, k, d))
+    mu[1], mu[2], mu[4], mu[5] = -lam[seg - 1, 0], -lam[seg - 1, 1], -lam[seg, 0], -lam[seg, 1]
+    ee = e[:, None] + e[None, :]
+    # ∂²V/∂h², ∂²V/∂z∂h, ∂²V/∂z² (physical states).
+    v_hh = 0.5 * np.einsum("akd,ab,bkd->k", y, M_VELOCITY * (ee - 1) * (ee - 2), y) / h**3
+    mey = np.einsum("ab,bkd->akd", M_VELOCITY, y * e[:, None, None])
+    v_zh = (mey + (e[:, None, None] - 1.0) * my) * (h[None, :, None] ** (e[:, None, None] - 2))
+    # ∂²G/∂h² (G = ∇_z J of the segment) and ∂(∂G/∂h)/∂z.
+    ke2y = np.einsum("ab,bkd->akd", _K, y * (e**2)[:, None, None])
+    g_hh = (ke2y + (2 * e[:, None, None] - 11) * key
+            + ((e - 5) * (e - 6))[:, None, None] * ky) * h[None, :, None] ** (
+        e[:, None, None] - 7.0)
+    ell = w * v_hh + np.einsum("bkd,bkd->k", mu[_FREE], g_hh[_FREE])
+    # d(∂G_b/∂h)/dz_a = K_ab (e_a + e_b − 5) h^(e_a + e_b − 6), over the free a, b.
+    kab = (_K * (ee - 5.0))[np.ix_(_FREE, _FREE)]
+    dexp = (ee - 6.0)[np.ix_(_FREE, _FREE)]
+    dmat = kab[None] * h[:, None, None] ** dexp[None]  # (k, 4, 4)
+    a = w[None, :, None] * v_zh[_FREE] + np.einsum("kab,akd->bkd", dmat, mu[_FREE])  # (4,k,d)
+    # S = −H⁻¹ C, C_k = ∂G/∂h of segment k on its free rows.
+    c = np.zeros((q, 2, k, d))
+    cols = np.arange(k)
+    c[seg - 1, 0, cols], c[seg - 1, 1, cols] = mixed[1], mixed[2]
+    c[seg, 0, cols], c[seg, 1, cols] = mixed[4], mixed[5]
+    sens = -fac.solve(c.reshape(2 * q, k * d)).reshape(q, 2, k, d)
+    # T[i, b, j, :]: sensitivity of transition i's free state b to τ_j.
+    t = np.stack([sens[seg - 1, 0], sens[seg - 1, 1], sens[seg, 0], sens[seg, 1]], axis=1)
+    # Q_i = w_i ∂²V/∂z² on the free states: M_ab h^(e_a + e_b − 1).
+    qmat = w[:, None, None] * M_VELOCITY[np.ix_(_FREE, _FREE)][None] * h[:, None, None] ** (
+        (ee - 1.0)[np.ix_(_FREE, _FREE)][None])
+    cross = np.einsum("bid,ibjd->ij", a, t)  # a_i · S_j at transition i
+    qt = np.einsum("iab,ibkd->iakd", qmat, t)
+    flat_t = t.transpose(0, 1, 3, 2).reshape(-1, k)
+    quad = flat_t.T @ qt.transpose(0, 1, 3, 2).reshape(-1, k)
+    return np.diag(ell) + cross + cross.T + quad

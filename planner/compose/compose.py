@@ -27,8 +27,8 @@ Semantics (the choices the seed leaves open):
 Methods (§4.4, Fig. 4.8–4.13): ``"assembly"`` (the primitives' own trajectories, placed,
 joined by point-to-point transitions with their neighbours' end states; non-fixed
 transition durations by Eq. 4.3), ``"approximated"`` (one MJTF, Eq. 4.3 durations),
-``"optimized"`` (one MJTF, Eq. 4.1–4.2 durations solved for together by L-BFGS-B on log
-durations with the exact adjoint gradient) and ``"mjto"`` (every via time free,
+``"optimized"`` (one MJTF, Eq. 4.1–4.2 durations solved for together by Newton's method
+on log durations with the exact adjoint gradient and Hessian) and ``"mjto"`` (every via time free,
 `planner.mj.mjto`, with the total duration of ``"optimized"`` and its times as the start).
 """
 
@@ -56,8 +56,8 @@ OPTIMIZED_RANGE = 100.0
 #: Fallback thresholds of Eq. 4.1/4.3 (fractions of the neighbours' mean speed s̄).
 APPROX_SPEED_FLOOR = 0.1
 
-#: Iteration limit of the transition optimization.
-OPTIMIZE_MAX_ITERATIONS = 500
+#: Iteration limit of the transition optimization (Newton).
+OPTIMIZE_MAX_ITERATIONS = 100
 VBAR_FLOOR = 0.05
 
 
@@ -417,63 +417,68 @@ def _assemble(placed: list[_Placed], tau: np.ndarray) -> Trajectory:
 
 def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas):
     """Eq. 4.2 summed over the transitions, minimized over the log durations u = log τ of
-    the ``free`` ones together: BFGS (dense inverse-Hessian update, K−1 ≤ a few hundred
-    variables) with the exact adjoint gradient, an Armijo backtracking line search, and
-    u kept within ±log(OPTIMIZED_RANGE) of its Eq. 4.3 start (projected steps)."""
+    the ``free`` ones together: Newton's method with the exact Hessian (`_solve._hessian`),
+    Levenberg–Marquardt damping when it is not positive definite or a step fails, steps
+    capped at 2 in log duration (×7.4), and u kept within ±log(OPTIMIZED_RANGE) of its
+    Eq. 4.3 start (variables at a bound with the gradient pushing outwards are held)."""
     tau = tau0.copy()
     u = np.log(tau0[free])
     lo, hi = u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)
     evaluations = 0
 
-    def fun(u):
+    def fun(u, hessian=True):
         nonlocal evaluations
         evaluations += 1
         tau[free] = np.exp(u)
         fac = Factored(durations(tau), points, start, end)
-        phi, _, grad = transition_criterion(fac, tseg, vbar, norm2, alphas)
-        return phi, (grad * tau)[free]
+        out = transition_criterion(fac, tseg, vbar, norm2, alphas, hessian=hessian)
+        tf = tau[free]
+        g = (out[2] * tau)[free]
+        if not hessian:
+            return out[0], g, None
+        hess = out[3][np.ix_(free, free)] * np.outer(tf, tf) + np.diag(g)
+        return out[0], g, hess
 
-    phi, g = fun(u)
+    phi, g, hess = fun(u)
     phi0 = phi
-    inv = np.eye(u.size)
+    damping = 0.0
     status, success, it = "iteration limit", False, 0
-    # Φ is a sum of durations in seconds: converged when no step gains more than a
-    # relative 1e-12, or the projected gradient of every log duration is below 1e-9 Φ.
-    gtol = 1e-9 * max(phi0, 1e-300)
-    for it in range(1, OPTIMIZE_MAX_ITERATIONS + 1):
-        pg = np.where(((u <= lo) & (g > 0)) | ((u >= hi) & (g < 0)), 0.0, g)
-        if np.max(np.abs(pg)) <= gtol:
+    # Φ is a sum of durations in seconds: converged when the projected gradient of every
+    # log duration is below 1e-10 Φ, or Newton's predicted decrease below 1e-15 Φ.
+    while it < OPTIMIZE_MAX_ITERATIONS:
+        it += 1
+        held = ((u <= lo) & (g > 0)) | ((u >= hi) & (g < 0))
+        act = ~held
+        ga = g[act]
+        if ga.size == 0 or np.max(np.abs(ga)) <= 1e-10 * phi:
             status, success = "gradient below tolerance", True
             break
-        step = -inv @ pg
-        if step @ pg >= 0:  # not a descent direction: restart from steepest descent
-            inv = np.eye(u.size)
-            step = -pg
-        # Log durations: a step of more than 2 (×7.4) at once is never trusted.
-        step *= min(1.0, 2.0 / np.max(np.abs(step)))
-        t = 1.0
+        ha = hess[np.ix_(act, act)]
+        scale = float(np.mean(np.abs(np.diag(ha)))) or 1.0
         while True:
-            u_new = np.clip(u + t * step, lo, hi)
-            phi_new, g_new = fun(u_new)
-            if phi_new <= phi + 1e-4 * (g @ (u_new - u)) or t < 1e-10:
+            try:
+                chol = np.linalg.cholesky(ha + damping * scale * np.eye(ga.size))
                 break
-            t *= 0.5
-        if t < 1e-10:
-            status, success = "line search made no progress", True
+            except np.linalg.LinAlgError:
+                damping = max(4 * damping, 1e-8)
+        step_a = -np.linalg.solve(chol.T, np.linalg.solve(chol, ga))
+        decrease = -0.5 * float(ga @ step_a)
+        if decrease <= 1e-15 * phi:
+            status, success = "predicted decrease below tolerance", True
             break
-        s, y = u_new - u, g_new - g
-        gained = phi - phi_new
-        u, phi, g = u_new, phi_new, g_new
-        sy = s @ y
-        if sy > 1e-16 * (s @ s) ** 0.5 * (y @ y) ** 0.5:
-            if it == 1:
-                inv *= sy / (y @ y)
-            rho = 1.0 / sy
-            a = np.eye(u.size) - rho * np.outer(s, y)
-            inv = a @ inv @ a.T + rho * np.outer(s, s)
-        if gained <= 1e-13 * abs(phi):
-            status, success = "no further decrease", True
-            break
+        step_a *= min(1.0, 2.0 / np.max(np.abs(step_a)))
+        step = np.zeros_like(u)
+        step[act] = step_a
+        u_new = np.clip(u + step, lo, hi)
+        phi_new, g_new, hess_new = fun(u_new)
+        if phi_new < phi or (phi_new <= phi and np.max(np.abs(g_new)) < np.max(np.abs(g))):
+            u, phi, g, hess = u_new, phi_new, g_new, hess_new
+            damping = damping / 4 if damping > 1e-8 else 0.0
+        else:
+            damping = max(4 * damping, 1e-4)
+            if damping > 1e12:
+                status, success = "no step decreases the criterion", True
+                break
     tau[free] = np.exp(u)
     at_bound = np.flatnonzero((u <= lo) | (u >= hi)).tolist()
     info = {"iterations": it, "evaluations": evaluations, "status": status,
