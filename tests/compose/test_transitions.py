@@ -208,3 +208,36 @@ def test_alpha_one_gives_longer_transitions(rng):
                                        transition=Transition(alpha=1.0))
                                   for it in items[1:]], method="optimized")
     assert np.all(loose.transition_durations > tight.transition_durations)
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_hessian_matches_finite_differences_of_the_gradient(rng, case):
+    h, pts, start, end, seg, vbar, norm2, alpha = random_problem(rng, n=14 + 9 * case)
+    out = transition_criterion(Factored(h, pts, start, end), seg, vbar, norm2, alpha,
+                               hessian=True)
+    hess = out[3]
+    fd = np.zeros_like(hess)
+    for k, s in enumerate(seg):
+        step = 1e-6 * h[s]
+        hp, hm = h.copy(), h.copy()
+        hp[s] += step
+        hm[s] -= step
+        gp = transition_criterion(Factored(hp, pts, start, end), seg, vbar, norm2, alpha)[2]
+        gm = transition_criterion(Factored(hm, pts, start, end), seg, vbar, norm2, alpha)[2]
+        fd[:, k] = (gp - gm) / (2 * step)
+    np.testing.assert_allclose(hess, fd, rtol=0, atol=1e-6 * np.max(np.abs(fd)))
+    np.testing.assert_allclose(hess, hess.T, rtol=0, atol=1e-12 * np.max(np.abs(hess)))
+
+
+def test_optimum_agrees_with_a_derivative_free_solver(rng):
+    # A second solver that sees only Φ through `compose` with fixed transitions.
+    from scipy.optimize import minimize
+
+    items = show(rng, 3)
+    c = compose(items, method="optimized")
+    alphas = np.full(2, 0.98)
+    res = minimize(lambda u: criterion(items, np.exp(u), alphas),
+                   np.log([t.approximated for t in c.transitions]), method="Nelder-Mead",
+                   options={"xatol": 1e-9, "fatol": 1e-14, "maxiter": 4000})
+    np.testing.assert_allclose(c.transition_durations, np.exp(res.x), rtol=1e-5)
+    assert c.info["criterion"] <= res.fun * (1 + 1e-12)
