@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -142,7 +142,11 @@ class Composition:
             transition_durations=self.transition_durations / speed,
             jerk_cost=tr.jerk_cost(), method=self.method,
             solve_seconds=self.solve_seconds, labels=self.labels,
-            transitions=self.transitions, info={**self.info, "speed": speed})
+            transitions=tuple(replace(
+                t, duration=t.duration / speed, approximated=t.approximated / speed,
+                mean_velocity=t.mean_velocity * speed, mean_speed=t.mean_speed * speed,
+                jv=t.jv / speed) for t in self.transitions),
+            info={**self.info, "speed": self.info.get("speed", 1.0) * speed})
 
 
 # --------------------------------------------------------------------- placing

@@ -10,6 +10,7 @@ from planner._checks import finite, float_array
 from planner.compose.items import Item, Placement, Transition
 from planner.errors import InputError
 from planner.primitives import Primitive
+from planner.primitives.primitive import FRAME_WRITING
 
 
 def _extent(p: Primitive) -> np.ndarray:
@@ -49,6 +50,13 @@ def expand_text(text: str, letters: Mapping[str, Primitive], *, height: float | 
     if not isinstance(letters, Mapping) or not letters:
         raise InputError("need a non-empty mapping of characters to primitives",
                          name="letters", value=type(letters).__name__)
+    for key, prim in letters.items():
+        if not isinstance(prim, Primitive):
+            raise InputError("must be a Primitive", name="letters", index=key,
+                             value=type(prim).__name__)
+        if prim.frame != FRAME_WRITING:
+            raise InputError("a letter must be drawn in the writing plane", name="letters",
+                             index=key, value=prim.frame, valid=repr(FRAME_WRITING))
     origin = float_array(origin, "origin")
     if origin.shape != (3,):
         raise InputError("must be a 3-D point", name="origin", value=origin.shape,

@@ -161,6 +161,14 @@ def test_time_scaling_of_the_whole_show_is_exact():
     np.testing.assert_allclose(fast.via_times, c.via_times / 2)
     np.testing.assert_allclose(fast.transition_durations, c.transition_durations / 2)
     assert fast.item_spans[1][0] == pytest.approx(c.item_spans[1][0] / 2)
+    # Diagnostics follow: J_V is ½∫|ẋ − v̄|²dt/|v̄|², so it halves.
+    for a, b in zip(fast.transitions, c.transitions, strict=True):
+        assert a.duration == pytest.approx(b.duration / 2)
+        assert a.jv == pytest.approx(b.jv / 2)
+        np.testing.assert_allclose(a.mean_velocity, 2 * b.mean_velocity)
+    again = fast.scaled(0.5)
+    rel_close(again.trajectory.eval(t, 2), c.trajectory.eval(t, 2), 1e-12)
+    assert again.info["speed"] == 1.0
 
 
 def test_scaled_equals_composing_with_scaled_durations():

@@ -85,5 +85,15 @@ def test_bad_text_inputs(kwargs, name):
     assert err.value.name == name
 
 
+def test_letters_must_be_writing_plane_primitives():
+    mocap = LETTERS["h"].replace(frame="recording")
+    with pytest.raises(InputError) as err:
+        expand_text("he", {**LETTERS, "h": mocap})
+    assert err.value.name == "letters" and err.value.index == "h"
+    with pytest.raises(InputError) as err:
+        expand_text("he", {**LETTERS, "e": "e"})
+    assert err.value.index == "e"
+
+
 def test_items_are_items():
     assert all(isinstance(it, Item) for it in expand_text("hey", LETTERS))
