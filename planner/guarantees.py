@@ -15,5 +15,10 @@ VIA_POINT_ERROR = 1e-12
 #: At an MJTO optimum the free components of ∂J*/∂h agree to this relative spread.
 MJTO_GRADIENT_SPREAD = 1e-6
 
+#: Where ∂J*/∂h is too imprecise for the spread test (via points on nearly flat stretches,
+#: n ≳ 200), an MJTO optimum is certified instead when the exact Newton model of J* on
+#: Σh = T is positive definite and predicts a relative decrease below this.
+MJTO_PREDICTED_DECREASE = 1e-10
+
 #: MJTO solvers (SNOPT, IPOPT, Newton) reach the same optimal cost (relative).
 MJTO_SOLVERS_AGREE = 1e-8

@@ -24,17 +24,18 @@ from __future__ import annotations
 
 import logging
 import time
+import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import solveh_banded
 
 from planner.errors import InputError, SolverError
-from planner.guarantees import MJTO_GRADIENT_SPREAD
-from planner.mj import _basis, _validate
+from planner.guarantees import MJTO_GRADIENT_SPREAD, MJTO_PREDICTED_DECREASE
+from planner.mj import _basis, _structured, _validate
 from planner.mj.fixed_times import (
     banded_subset,
-    chord_times,
     normalized_states,
     solve_states,
     state_hessian_blocks,
@@ -56,7 +57,7 @@ DEFAULT_MIN_FRACTION = 1e-3
 #: Relative spread of the free gradient components accepted as converged (see module doc).
 GRADIENT_SPREAD_TOLERANCE = MJTO_GRADIENT_SPREAD
 
-METHODS = ("snopt", "ipopt", "newton", "scp")
+METHODS = ("banded", "snopt", "ipopt", "newton", "scp")
 
 
 @dataclass(frozen=True)
@@ -64,19 +65,31 @@ class MjtoInfo:
     """Diagnostics of an MJTO solve.
 
     Attributes:
-        method: ``"snopt"``, ``"ipopt"``, ``"newton"`` or ``"scp"``; ``"snopt+newton"`` /
-            ``"ipopt+newton"`` when the Newton method finished an NLP solve.
-        status: the solver's status text.
-        success: whether the solver reported success.
-        iterations: major iterations (SCP sweeps; for SNOPT/IPOPT, cost evaluations).
-        cost_history: J* after each iteration/evaluation, unit²/s⁵.
-        initial_cost, cost: J* at the initial guess and at the solution.
+        method: ``"banded"``, ``"snopt"``, ``"ipopt"``, ``"newton"`` or ``"scp"``;
+            ``"snopt+newton"`` / ``"ipopt+newton"`` when the Newton method finished an
+            NLP solve.
+        status: what the solver says; starts with ``"stalled"`` when not certified.
+        success: optimality certified: the free gradient components agree to
+            `MJTO_GRADIENT_SPREAD` (durations at their bound with a gradient no lower),
+            or, where the gradient lacks those digits, the exact Newton model on Σh = T
+            is positive definite and predicts a relative decrease below
+            `MJTO_PREDICTED_DECREASE`. False after a stall (a `MjtoStallWarning` was
+            issued); iteration limits raise `SolverError` instead.
+        iterations: major iterations of the winning start (SCP sweeps; for SNOPT/IPOPT,
+            cost evaluations).
+        cost_history: J* after each iteration/evaluation of the winning start, unit²/s⁵.
+        initial_cost, cost: J* at the (cheapest) initial guess and at the solution.
         durations: optimal segment durations, seconds.
-        gradient: ∂J*/∂h_i at the solution.
+        gradient: ∂J*/∂h_i at the solution, unit²/s⁶.
         gradient_spread: max |g_i − ḡ| / |ḡ| over durations not at their minimum.
-        solve_time: wall time in seconds.
-        program: the `MathematicalProgram` (SNOPT/IPOPT), else ``None``.
+        solve_time: wall time in seconds (all starts, guesses included).
+        program: the `MathematicalProgram` (SNOPT/IPOPT), else ``None``; the same NLP
+            for any method is `build_mjto_program` (see `MjtoInfo.nlp`).
         result: the `MathematicalProgramResult`, else ``None``.
+        predicted_decrease: relative decrease of J* the Newton model predicts from the
+            solution (0 at an exact optimum; ``inf`` if the model is indefinite there).
+        starts: names of the starting guesses run (see `mjto`'s ``starts``).
+        start_costs: J* reached from each of them, unit²/s⁵.
     """
 
     method: str
@@ -92,6 +105,16 @@ class MjtoInfo:
     solve_time: float
     program: object = field(default=None, repr=False)
     result: object = field(default=None, repr=False)
+    predicted_decrease: float = 0.0
+    starts: tuple = ()
+    start_costs: np.ndarray = field(default=None, repr=False)
+    problem: object = field(default=None, repr=False)
+
+    def nlp(self) -> MjtoProgram:
+        """The via-time NLP of this solve as a `MathematicalProgram` (`MjtoProgram`),
+        whatever method solved it; ``nlp().initial_guess(self.durations)`` gives the
+        decision-variable values of the solution."""
+        return build_mjto_program(self.problem)
 
 
 # ---------------------------------------------------------------------- J*(h)
@@ -186,41 +209,69 @@ def _optimal_cost(h, points, start, end, derivatives=1):
     return cost, terms[1], _hessian(h, y, terms[2])
 
 
-def _hessian(h: np.ndarray, y: np.ndarray, f_hh: np.ndarray) -> np.ndarray:
-    """∇²J*(h) = F_hh − F_hz F_zz⁻¹ F_zh (implicit differentiation; F = Σ J_i(z, h))."""
-    m, d = h.size, y.shape[2]
-    n = m + 1
-    hess = np.diag(f_hh)
-    if n <= 2:
-        return hess
-    # ∂J_i'/∂z_j = h^(e_j − 6) HERMITE[:, j]ᵀ ((e_j − 5) G c + G c¹) over the jerk rows.
+def mixed_terms(h: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """F_zh: ∂(∂J_i/∂h_i)/∂z_j at fixed states, shape (6, m, d) for the six end states.
+
+    ∂J_i'/∂z_j = h^(e_j − 6) HERMITE[:, j]ᵀ ((e_j − 5) G c + G c¹) over the jerk rows.
+    """
     e = _basis.STATE_POWER.astype(float)
     gc = np.tensordot(_JERK_GRAM, np.tensordot(_JERK_ROWS, y, axes=1), axes=1)  # (3, m, d)
     gc1 = np.tensordot(_JERK_GRAM, np.tensordot(_JERK_ROWS_E, y, axes=1), axes=1)
     mixed = (np.einsum("ij,imd->jmd", _JERK_ROWS, gc) * (e - 5.0)[:, None, None]
              + np.einsum("ij,imd->jmd", _JERK_ROWS, gc1))
-    mixed *= (h[None, :] ** (e[:, None] - 6.0))[:, :, None]  # (6, m, d)
+    mixed *= (h[None, :] ** (e[:, None] - 6.0))[:, :, None]
+    return mixed
+
+
+def _hessian(h: np.ndarray, y: np.ndarray, f_hh: np.ndarray) -> np.ndarray:
+    """∇²J*(h) = F_hh − F_hz F_zz⁻¹ F_zh (implicit differentiation; F = Σ J_i(z, h))."""
+    return _hessian_apply(h, y, f_hh, np.eye(h.size))
+
+
+def _hessian_apply(h, y, f_hh, vectors: np.ndarray) -> np.ndarray:
+    """∇²J*(h) @ vectors, (m, k), in O(n·d·k): one banded solve with d·k right-hand sides."""
+    m, d = h.size, y.shape[2]
+    n = m + 1
+    k = vectors.shape[1]
+    out = f_hh[:, None] * vectors
+    if n <= 2:
+        return out
+    mixed = mixed_terms(h, y)  # (6, m, d)
     free = np.zeros((n, 3), dtype=bool)
     free[1:-1, 1:] = True
     flat = np.flatnonzero(free.ravel())
     index = -np.ones(3 * n, dtype=int)
     index[flat] = np.arange(flat.size)
-    # Columns: one per segment; rows: the free states (v, a at interior points).
-    rhs = np.zeros((flat.size, m, d))
     seg = np.arange(m)
+    # F_zh @ vectors: row (state) of segment i's end state j gets mixed[j, i]·v_i.
+    rhs = np.zeros((flat.size, d, k))
+    rows_of = []
     for j in range(6):
         rows = index[3 * (seg + j // 3) + j % 3]
         ok = rows >= 0
-        rhs[rows[ok], seg[ok], :] = mixed[j, ok, :]
+        rows_of.append((rows, ok))
+        np.add.at(rhs, rows[ok], mixed[j, ok, :, None] * vectors[ok, None, :])
     diag, off = state_hessian_blocks(h)
     ab = banded_subset(diag, off, flat)
-    sol = solveh_banded(ab, rhs.reshape(flat.size, m * d), lower=False, check_finite=False)
-    rhs_rows = rhs.transpose(1, 0, 2).reshape(m, -1)
-    hess -= rhs_rows @ sol.reshape(flat.size, m, d).transpose(1, 0, 2).reshape(m, -1).T
-    return hess
+    sol = solveh_banded(ab, rhs.reshape(flat.size, d * k), lower=False,
+                        check_finite=False).reshape(flat.size, d, k)
+    # F_hz @ sol: segment i collects Σ_j mixed[j, i]·sol[row of (i, j)].
+    for j, (rows, ok) in enumerate(rows_of):
+        out[ok] -= np.einsum("md,mdk->mk", mixed[j, ok], sol[rows[ok]])
+    return out
 
 
 # ------------------------------------------------------------------------ API
+class MjtoStallWarning(UserWarning):
+    """MJTO stopped where it could not certify optimality (``info.success`` is False).
+
+    Raised as a warning, not an error: the trajectory is valid (it passes through the via
+    points in the total duration) and is the cheapest the solver found, but its via times
+    are not certified optimal — typically via times clustered so tightly that ∂J*/∂h
+    has no correct digits left. ``info.status`` starts with ``"stalled"``.
+    """
+
+
 @dataclass(frozen=True)
 class _Problem:
     """Validated MJTO data: via points (n, d), end conditions, T and h_min (seconds)."""
@@ -234,6 +285,10 @@ class _Problem:
     def cost(self, h, derivatives=1):
         return _optimal_cost(h, self.points, self.start, self.end, derivatives)
 
+    @property
+    def ends_move(self) -> bool:
+        return any(np.any(x != 0) for x in self.start + self.end)
+
 
 @dataclass
 class _Outcome:
@@ -244,11 +299,21 @@ class _Outcome:
     history: list
     program: object = None
     result: object = None
+    stalled: bool = False
+
+
+#: Smallest default or requested minimum segment duration, as a fraction of the mean
+#: segment duration: below it the gradient with respect to a segment that short loses its
+#: digits (like ε/ratio³ against its neighbours, tests/mj/test_gradient.py) and MJTF its
+#: precision against the exact solution (tests/mj/test_numerics.py).
+MIN_FRACTION_FLOOR = 1e-4
+
+STARTS = ("auto", "best", "all", "given")
 
 
 def mjto(points, duration, *, start=None, end=None, times=None, min_duration=None,
-         method: str = "snopt", tolerance: float = 1e-9, max_iterations: int = 2000
-         ) -> Trajectory:
+         method: str = "banded", starts: str = "auto", tolerance: float = 1e-9,
+         max_iterations: int = 2000) -> Trajectory:
     """Minimum-jerk trajectory through ``points`` with optimized via times (MJTO).
 
     Args:
@@ -256,86 +321,136 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
         duration: total duration T, seconds (fixed).
         start, end: ``None`` (rest) or a ``(velocity, acceleration)`` pair of length-d
             arrays.
-        times: optional initial guess of the via times, shape (n,), from 0 to T (default:
-            the lower-cost of distance-proportional times, Eq. 3.8, and uniform times).
-        min_duration: smallest segment duration, seconds (default 1e-3 of the mean).
-        method: ``"snopt"`` (default: the MathematicalProgram NLP; should SNOPT stop
-            short of the optimality conditions, the exact-Hessian Newton method continues
-            from its point and ``info.method`` says ``"snopt+newton"``), ``"ipopt"`` (the
-            same NLP, with the same Newton finish: ``"ipopt+newton"``), ``"newton"``
-            (damped Newton with the exact Hessian) or ``"scp"`` (the seed's alternation,
-            a slow reference).
+        times: optional via times to start from, shape (n,), from 0 to T (e.g. a
+            recording's own times); one of the starting guesses (see ``starts``).
+        min_duration: smallest segment duration, seconds (default 1e-3 of the mean;
+            at least `MIN_FRACTION_FLOOR` of the mean).
+        method: ``"banded"`` (default: damped Newton on the durations whose step is one
+            banded Cholesky solve of the joint state/duration system, O(n) per
+            iteration; `planner.mj._structured`), ``"snopt"`` / ``"ipopt"`` (the
+            `MathematicalProgram` NLP, `build_mjto_program`, with the exact gradient;
+            should the solver stop short of optimality the dense exact-Hessian Newton
+            method continues, ``info.method`` says ``"snopt+newton"``), ``"newton"``
+            (dense exact-Hessian Newton, O(n³) per iteration) or ``"scp"`` (the seed's
+            alternation, a slow reference).
+        starts: the global strategy. Starting guesses are uniform times, distance-
+            proportional times (Eq. 3.8), the 1-D minimum-jerk time law applied to each
+            point's share of the path length (with the end speeds too when the ends
+            move) and ``times`` if given. ``"auto"``: from every guess when an end
+            velocity or acceleration is non-zero (J*(h) then has strict local minima),
+            else from the cheapest; ``"best"``: from the cheapest only; ``"all"``: from
+            every guess; ``"given"``: from ``times`` only (a warm start: one local
+            solve, no other guess is evaluated). The cheapest result wins; a result
+            costlier than a guess not yet run also runs that guess.
         tolerance: optimality tolerance on the gradient of log J* (dimensionless).
-        max_iterations: iteration limit.
+        max_iterations: iteration limit per start.
 
     Returns:
         The trajectory (breaks = optimized via times from 0 to T); ``info`` is an
-        `MjtoInfo` with iterations, cost history and solver status.
+        `MjtoInfo`. ``info.success`` is True only when optimality is certified (see
+        `MjtoInfo`); otherwise a `MjtoStallWarning` is issued and ``info.status`` starts
+        with ``"stalled"``.
 
     Raises:
-        InputError: bad input (see `mjtf`), min_duration too large, unknown method.
-        SolverError: the solver failed (the error carries the program and result).
+        InputError: bad input (see `mjtf`), min_duration out of range, unknown method.
+        SolverError: the solver failed (iteration limit; the error carries the program
+            and result for SNOPT/IPOPT).
     """
     pts = _validate.points_array(points)
     n, d = pts.shape
     duration = _validate.positive(duration, "duration")
     m = n - 1
-    h_min = duration / m * DEFAULT_MIN_FRACTION if min_duration is None else \
+    mean = duration / m
+    h_min = mean * DEFAULT_MIN_FRACTION if min_duration is None else \
         _validate.positive(min_duration, "min_duration")
     if h_min * m >= duration:
         raise InputError("the minimum segment duration leaves no freedom",
                          name="min_duration", value=h_min,
-                         valid=f"< duration/(n-1) = {duration / m:.9g} s")
+                         valid=f"< duration/(n-1) = {mean:.9g} s")
+    if h_min < MIN_FRACTION_FLOOR * mean * (1 - 1e-12):
+        raise InputError(
+            "below this fraction of the mean segment duration J* and its gradient lose "
+            "their digits", name="min_duration", value=h_min,
+            valid=f">= {MIN_FRACTION_FLOOR:g} × duration/(n-1) = "
+                  f"{MIN_FRACTION_FLOOR * mean:.9g} s")
     if method not in METHODS:
         raise InputError("unknown method", name="method", value=method,
                          valid=", ".join(repr(x) for x in METHODS))
+    if starts not in STARTS:
+        raise InputError("unknown global strategy", name="starts", value=starts,
+                         valid=", ".join(repr(x) for x in STARTS))
     problem = _Problem(pts, _validate.boundary(start, d, "start"),
                        _validate.boundary(end, d, "end"), duration, h_min)
-    if times is None:
-        h0, initial_cost = _initial_guess(problem)
-    else:
+    given = None
+    if times is not None:
         t0 = _validate.times_array(times, n, "times")
         if abs(t0[0]) > 1e-12 * duration or abs(t0[-1] - duration) > 1e-9 * duration:
             raise InputError("the initial guess must run from 0 to the duration",
                              name="times", value=np.array([t0[0], t0[-1]]),
                              valid=f"times[0] = 0, times[-1] = {duration:.9g}")
-        h0 = np.maximum(np.diff(t0), h_min)
-        h0 *= duration / h0.sum()
-        initial_cost = problem.cost(h0, derivatives=0)
+        given = np.diff(t0)
+    elif starts == "given":
+        raise InputError("starts='given' needs times", name="times", value=None)
     began = time.perf_counter()
-    used = method
-    if m == 1:
-        out = _Outcome(np.array([duration]), "single segment: nothing to optimize", True, 0,
-                       [initial_cost])
-    elif method == "newton":
-        out = _solve_newton(problem, h0, tolerance, max_iterations)
-    elif method == "scp":
-        out = _solve_scp(problem, h0, tolerance, max_iterations)
+    guesses = initial_guesses(problem, given, only_given=starts == "given")
+    order = sorted(range(len(guesses)), key=lambda i: guesses[i][2])
+    if starts == "given":
+        run = [0]
+    elif m == 1:
+        run = [order[0]]
+    elif starts == "all" or (starts == "auto" and problem.ends_move):
+        run = order
     else:
-        out = _solve_nlp(problem, h0, method, tolerance, max_iterations)
-        if not _kkt_holds(problem, out.h):
-            # Continue from the NLP's point unless it ended above the initial guess (IPOPT
-            # can stop at its iteration limit far from where it started).
-            h_start = out.h if problem.cost(out.h, derivatives=0) <= initial_cost else h0
-            finish = _solve_newton(problem, h_start, tolerance, max_iterations)
-            out = _Outcome(finish.h, f"{method.upper()}: {out.status}; Newton: "
-                           f"{finish.status}", finish.success,
-                           out.iterations + finish.iterations, out.history + finish.history,
-                           out.program, out.result)
-            used = f"{method}+newton"
+        run = [order[0]]
+    used = method
+    outcomes = {}
+    with _single_blas_thread():
+        queue = list(run)
+        while queue:
+            i = queue.pop(0)
+            name, h0, c0 = guesses[i]
+            if m == 1:
+                out = _Outcome(np.array([duration]), "single segment: nothing to optimize",
+                               True, 0, [c0])
+            else:
+                out, used = _solve_from(problem, h0, c0, method, tolerance, max_iterations)
+            outcomes[i] = (out, problem.cost(out.h, derivatives=0))
+            if not queue and m > 1 and starts != "given":
+                # A cheap check: the result must be no costlier than any guess.
+                best_cost = min(c for _, c in outcomes.values())
+                queue = [j for j in order if j not in outcomes
+                         and guesses[j][2] < best_cost * (1 - 1e-12)][:1]
+        best = min(outcomes, key=lambda i: outcomes[i][1])
+        out, cost = outcomes[best]
+        z = solve_states(out.h, pts, problem.start, problem.end)
+        y = normalized_states(out.h, z)
+        seg_cost, grad = segment_cost_terms(out.h, y, 1)
+        spread = _gradient_spread(grad, out.h, h_min)
+        if m == 1:
+            predicted, certified = 0.0, True
+        else:
+            predicted, certified = _certify(problem, out.h)
     elapsed = time.perf_counter() - began
-    if not out.success:
-        raise SolverError(f"MJTO ({used}) did not converge: {out.status}",
-                          program=out.program, result=out.result)
-    z = solve_states(out.h, pts, problem.start, problem.end)
-    y = normalized_states(out.h, z)
-    seg_cost, grad = segment_cost_terms(out.h, y, 1)
+    status = out.status
+    success = bool(out.success and certified)
+    if len(outcomes) > 1:
+        status += f" (best of {len(outcomes)} starts: {guesses[best][0]})"
+    if not success:
+        if not out.stalled and not out.success:
+            raise SolverError(f"MJTO ({used}) did not converge: {out.status}",
+                              program=out.program, result=out.result)
+        status = (f"stalled: {status}; optimality not certified (gradient spread "
+                  f"{spread:.1e} > {GRADIENT_SPREAD_TOLERANCE:g} and predicted decrease "
+                  f"{predicted:.1e} > {PREDICTED_DECREASE_TOLERANCE:g} relative)")
+        warnings.warn(f"MJTO ({used}) {status}", MjtoStallWarning, stacklevel=2)
     info = MjtoInfo(
-        method=used, status=out.status, success=out.success, iterations=out.iterations,
-        cost_history=np.asarray(out.history, dtype=float), initial_cost=initial_cost,
-        cost=float(seg_cost.sum()), durations=out.h, gradient=grad,
-        gradient_spread=_gradient_spread(grad, out.h, h_min), solve_time=elapsed,
-        program=out.program, result=out.result,
+        method=used, status=status, success=success, iterations=out.iterations,
+        cost_history=np.asarray(out.history, dtype=float),
+        initial_cost=guesses[run[0]][2], cost=float(seg_cost.sum()), durations=out.h,
+        gradient=grad, gradient_spread=spread, solve_time=elapsed,
+        program=out.program, result=out.result, predicted_decrease=predicted,
+        starts=tuple(guesses[i][0] for i in outcomes),
+        start_costs=np.array([outcomes[i][1] for i in outcomes]), problem=problem,
     )
     breaks = np.concatenate([[0.0], np.cumsum(out.h)])
     breaks[-1] = duration
@@ -343,9 +458,67 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
     return Trajectory(traj.breaks, traj.coefficients, info)
 
 
+def _solve_from(problem, h0, c0, method, tolerance, max_iterations):
+    """One local solve from durations h0 (cost c0): (outcome, method label)."""
+    if method == "banded":
+        res = _structured.solve(problem, h0, tolerance, max_iterations)
+        return _Outcome(res.h, res.status, res.converged or res.stalled, res.iterations,
+                        res.history, stalled=res.stalled), "banded"
+    if method == "newton":
+        return _solve_newton(problem, h0, tolerance, max_iterations), "newton"
+    if method == "scp":
+        return _solve_scp(problem, h0, tolerance, max_iterations), "scp"
+    out = _solve_nlp(problem, h0, method, tolerance, max_iterations)
+    if _certify(problem, out.h)[1]:
+        return out, method
+    # Continue from the NLP's point unless it ended above the initial guess (IPOPT can
+    # stop at its iteration limit far from where it started).
+    h_start = out.h if problem.cost(out.h, derivatives=0) <= c0 else h0
+    finish = _solve_newton(problem, h_start, tolerance, max_iterations)
+    return _Outcome(finish.h, f"{method.upper()}: {out.status}; Newton: {finish.status}",
+                    finish.success, out.iterations + finish.iterations,
+                    out.history + finish.history, out.program, out.result,
+                    finish.stalled), f"{method}+newton"
+
+
+@contextmanager
+def _single_blas_thread():
+    """BLAS at one thread around the many small dense calls (OpenBLAS at 2 threads made
+    small `eigh`/solve calls take 12–15 ms instead of 0.18 ms, intermittently)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
+#: Certified optimal when the Newton model on Σh = T (exact Hessian, positive definite)
+#: predicts a relative decrease of J* below this, even where ∂J*/∂h is too imprecise for
+#: the gradient-spread test (via points on a nearly flat stretch, n ≳ 200).
+PREDICTED_DECREASE_TOLERANCE = MJTO_PREDICTED_DECREASE
+
+
+def _certify(problem: _Problem, h):
+    """(predicted relative decrease, certified) at durations h.
+
+    Certified when first-order optimality holds to `GRADIENT_SPREAD_TOLERANCE` (equal free
+    gradient components, durations at the bound with a gradient no lower), or when the
+    damped-to-nothing Newton model of J* on Σh = T is positive definite and predicts a
+    relative decrease below `PREDICTED_DECREASE_TOLERANCE`.
+    """
+    predicted = _structured.predicted_decrease(problem, h)
+    if _kkt_holds(problem, h):
+        return predicted, True
+    return predicted, bool(predicted <= PREDICTED_DECREASE_TOLERANCE)
+
+
 def _gradient_spread(grad, h, h_min) -> float:
-    """max |g_i − ḡ| / |ḡ| over durations above their minimum (0 at an MJTO optimum)."""
-    free = h > h_min * (1 + 1e-6)
+    """max |g_i − ḡ| / |ḡ| over durations off their bound (0 at an MJTO optimum).
+
+    A duration within 1 % of h_min whose gradient is above the free ones' (it would
+    shrink further) counts as at its bound: the softmax of the Newton methods approaches
+    the bound only asymptotically.
+    """
+    free = _free(grad, h, h_min)
     if free.sum() < 2:
         return 0.0
     g = grad[free]
@@ -353,34 +526,89 @@ def _gradient_spread(grad, h, h_min) -> float:
     return float(np.max(np.abs(g - mean)) / max(abs(mean), 1e-300))
 
 
+def _free(grad, h, h_min):
+    near = h <= h_min * (1 + BOUND_SLACK)
+    free = ~near
+    if free.any() and near.any():
+        mu = grad[free].mean()
+        free |= near & (grad < mu - GRADIENT_SPREAD_TOLERANCE * abs(mu))
+    return free
+
+
+#: Durations within this fraction above h_min may be at their bound (see `_free`).
+BOUND_SLACK = 1e-2
+
+
 def _kkt_holds(problem: _Problem, h) -> bool:
     """First-order optimality of J* at h: equal free gradient components, and the
     durations at their minimum with a gradient no lower than the free ones'."""
     _, grad = problem.cost(h)
-    free = h > problem.h_min * (1 + 1e-6)
-    if _gradient_spread(grad, h, problem.h_min) > GRADIENT_SPREAD_TOLERANCE:
-        return False
-    if free.all() or not free.any():
-        return True
-    return bool(np.all(grad[~free] >= grad[free].mean() * (1 + GRADIENT_SPREAD_TOLERANCE)))
+    return _gradient_spread(grad, h, problem.h_min) <= GRADIENT_SPREAD_TOLERANCE
 
 
-def _initial_guess(problem: _Problem):
-    """The lower-cost of distance-proportional (Eq. 3.8) and uniform times, and its J*."""
+def initial_guesses(problem: _Problem, given=None, *, only_given=False):
+    """Starting durations [(name, h, J*)]: the given ones, uniform, distance-proportional
+    (Eq. 3.8), and the 1-D minimum-jerk time law (with the end speeds when they move).
+
+    Each is raised to h_min and rescaled to sum to T. Costs one MJTF solve per guess.
+    """
     m = problem.points.shape[0] - 1
-    guesses = [np.full(m, problem.duration / m)]
-    try:
-        guesses.append(np.diff(chord_times(problem.points, problem.duration)))
-    except InputError:  # coincident consecutive points: chord times undefined
-        pass
-    best, best_cost = None, np.inf
-    for h in guesses:
-        h = np.maximum(h, problem.h_min)
-        h *= problem.duration / h.sum()
-        cost = problem.cost(h, derivatives=0)
-        if cost < best_cost:
-            best, best_cost = h, cost
-    return best, best_cost
+    raw = []
+    if given is not None:
+        raw.append(("times", given))
+    if only_given:
+        return _lifted(problem, raw)
+    raw.append(("uniform", np.full(m, problem.duration / m)))
+    dist = np.linalg.norm(np.diff(problem.points, axis=0), axis=1)
+    if np.all(dist > 1e-12 * max(float(np.max(np.abs(problem.points))), 1.0)):
+        raw.append(("chord", problem.duration * dist / dist.sum()))
+    if dist.sum() > 0 and m > 1:
+        raw.append(("time law", _time_law(dist, problem, speeds=False)))
+        if problem.ends_move:
+            raw.append(("time law with end speeds", _time_law(dist, problem, speeds=True)))
+    return _lifted(problem, raw)
+
+
+def _lifted(problem: _Problem, raw):
+    """[(name, h, J*)] with each h lifted to h ≥ h_min, Σh = T."""
+    m = problem.points.shape[0] - 1
+    out = []
+    spare = problem.duration - m * problem.h_min
+    for name, h in raw:
+        share = np.maximum(np.asarray(h, dtype=float), problem.h_min)
+        h = problem.h_min + spare * share / share.sum()
+        out.append((name, h, problem.cost(h, derivatives=0)))
+    return out
+
+
+def _time_law(dist, problem: _Problem, *, speeds: bool):
+    """Durations from each point's share of the path length through the 1-D minimum-jerk
+    law s(τ) (rest to rest: 10τ³ − 15τ⁴ + 6τ⁵; with ``speeds`` the quintic with the end
+    speeds and tangential accelerations projected on the first/last chord)."""
+    total = dist.sum()
+    share = np.concatenate([[0.0], np.cumsum(dist)]) / total
+    tau = np.linspace(0.0, 1.0, 64 * dist.size + 1025)
+    if speeds:
+        scale = problem.duration / total
+        first = (problem.points[1] - problem.points[0]) / max(dist[0], 1e-300)
+        last = (problem.points[-1] - problem.points[-2]) / max(dist[-1], 1e-300)
+        (v0, a0), (vf, af) = problem.start, problem.end
+        law = point_to_point_1d(v0 @ first * scale, a0 @ first * scale
+                                * problem.duration, vf @ last * scale,
+                                af @ last * scale * problem.duration, tau)
+        law = np.maximum.accumulate(law)
+    else:
+        law = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    times = np.interp(share, law, tau, left=0.0, right=1.0)
+    return problem.duration * np.diff(times)
+
+
+def point_to_point_1d(v0, a0, vf, af, tau):
+    """The normalized quintic from 0 to 1 on τ ∈ [0, 1] with end velocities and
+    accelerations (in normalized units), evaluated at τ."""
+    y = np.array([0.0, v0, a0, 1.0, vf, af])
+    c = _basis.HERMITE @ y
+    return np.polyval(c[::-1], tau)
 
 
 # ------------------------------------------------------------ NLP (SNOPT/IPOPT)
@@ -400,6 +628,10 @@ class MjtoProgram:
     unit: float
     history: list
 
+    def initial_guess(self, h) -> np.ndarray:
+        """Decision-variable values u = log(h/unit) of durations h (seconds)."""
+        return np.log(np.asarray(h, dtype=float) / self.unit)
+
 
 def build_mjto_program(problem: _Problem) -> MjtoProgram:
     """The NLP: min log J*(h) s.t. Σ h = T, h ≥ h_min, with h = unit·exp(u).
@@ -408,7 +640,6 @@ def build_mjto_program(problem: _Problem) -> MjtoProgram:
     theorem) as an `AutoDiffXd`, so SNOPT/IPOPT see exact first derivatives. log J* and
     log durations make the problem scale-free.
     """
-    from pydrake import symbolic
     from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue
     from pydrake.solvers import MathematicalProgram
 
@@ -430,9 +661,17 @@ def build_mjto_program(problem: _Problem) -> MjtoProgram:
 
     prog = MathematicalProgram()
     u = prog.NewContinuousVariables(m, "log_duration")
+    def total(u):
+        if u.dtype == object:
+            values, du = ExtractValue(u).reshape(-1), ExtractGradient(u)
+            e = np.exp(values)
+            return np.array([AutoDiffXd(e.sum(), e @ du)])
+        return np.array([np.exp(np.asarray(u, dtype=float)).sum()])
+
     prog.AddCost(log_cost, vars=u).evaluator().set_description("log of J*(h)")
-    total = sum(symbolic.exp(ui) for ui in u)
-    prog.AddConstraint(total == float(m)).evaluator() \
+    # Σ exp(u) = m, with its exact gradient (a symbolic sum takes 15 s to build at
+    # n = 10,000).
+    prog.AddConstraint(total, [float(m)], [float(m)], u).evaluator() \
         .set_description("durations sum to the total duration")
     prog.AddBoundingBoxConstraint(np.log(problem.h_min / unit),
                                   np.log(problem.duration / unit), u).evaluator() \
@@ -467,7 +706,7 @@ def _solve_nlp(problem: _Problem, h0, method, tolerance, max_iterations) -> _Out
     level = drake_log.level
     drake_log.setLevel(logging.ERROR)
     try:
-        result = solver.Solve(built.program, np.log(h0 / built.unit), options)
+        result = solver.Solve(built.program, built.initial_guess(h0), options)
     finally:
         drake_log.setLevel(level)
     h = np.exp(result.GetSolution(built.log_durations)) * built.unit

@@ -76,7 +76,7 @@ CASES = [
     ("p2p-start-length", lambda: point_to_point([0, 0], [1, 1], 1.0, start=([1], [1, 2])),
      "start velocity", None, r"start velocity: must have length 2"),
     ("method", lambda: mjto(P, 1.0, method="bfgs"), "method", None,
-     r"method: unknown method \(got 'bfgs'\); valid: 'snopt', 'ipopt', 'newton', 'scp'"),
+     r"method: unknown method \(got 'bfgs'\); valid: 'banded', 'snopt', 'ipopt', 'newton', 'scp'"),
     ("solver", lambda: mjtf(T, P, solver="gurobi"), "solver", None,
      r"solver: unknown solver \(got 'gurobi'\)"),
     ("min-duration-too-large", lambda: mjto(P, 1.0, min_duration=0.34), "min_duration",
@@ -136,11 +136,18 @@ def test_coincident_points_with_given_times_are_fine_for_mjtf():
 
 
 def test_coincident_points_mjto_default_guess_falls_back_to_uniform():
-    """chord_times refuses coincident consecutive points; mjto's default guess then uses
-    uniform times only, and solves (see test_mjto for what the solution is)."""
-    traj = mjto(REPEAT, 2.0)
+    """chord_times refuses coincident consecutive points; mjto's guesses then leave the
+    chord out (uniform and the time law remain), and it solves (see test_mjto for what
+    the solution is)."""
+    from planner.mj.optimal_times import _Problem, initial_guesses
+
+    traj = mjto(REPEAT, 2.0, starts="all")
+    problem = _Problem(np.asarray(REPEAT, float), (np.zeros(2),) * 2, (np.zeros(2),) * 2,
+                       2.0, 1e-3 * 2.0 / 3)
+    assert [g[0] for g in initial_guesses(problem)] == ["uniform", "time law"]
+    assert set(traj.info.starts) == {"uniform", "time law"}
     uniform = mjtf(np.linspace(0, 2.0, 4), REPEAT)
-    np.testing.assert_allclose(traj.info.initial_cost, uniform.jerk_cost(), rtol=1e-12)
+    assert traj.info.initial_cost <= uniform.jerk_cost()
     assert traj.info.cost < traj.info.initial_cost
 
 

@@ -14,12 +14,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from scipy.optimize import brentq
 
 from planner.errors import SolverError
 from planner.mj import chord_times, mjtf, mjto, optimal_cost, point_to_point
-from planner.mj.optimal_times import GRADIENT_SPREAD_TOLERANCE
+from planner.mj.optimal_times import GRADIENT_SPREAD_TOLERANCE, MjtoStallWarning
 
-NLP_METHODS = ["snopt", "ipopt", "newton"]
+NLP_METHODS = ["banded", "snopt", "ipopt", "newton"]
 RTOL_COST = 1e-10
 ATOL_TIME = 1e-6  # times T
 
@@ -58,8 +59,9 @@ def test_scp_reference_reaches_a_cost_at_least_theirs_and_close(rng, n):
     optimum, and ends within 1e-6 of it (slow: small n, tolerance 1e-8)."""
     points, duration, start, end = random_problem(rng, n, 2, rest=True)
     best = mjto(points, duration, method="newton")
-    scp = mjto(points, duration, method="scp", tolerance=1e-8)
-    assert scp.info.method == "scp"
+    with pytest.warns(MjtoStallWarning, match="stalled"):
+        scp = mjto(points, duration, method="scp", tolerance=1e-8)
+    assert scp.info.method == "scp" and not scp.info.success
     assert scp.info.cost >= best.info.cost * (1 - 1e-13)
     assert scp.info.cost <= best.info.cost * (1 + 1e-6)
     history = scp.info.cost_history
@@ -160,8 +162,21 @@ def test_mjto_cost_at_most_mjtf_at_chord_and_uniform_times(rng, n, rest):
     uniform = mjtf(np.linspace(0, duration, n), points, start=start, end=end)
     assert opt.info.cost <= chord.jerk_cost() * (1 + 1e-13)
     assert opt.info.cost <= uniform.jerk_cost() * (1 + 1e-13)
-    assert_allclose(opt.info.initial_cost, min(chord.jerk_cost(), uniform.jerk_cost()),
-                    rtol=1e-12)
+    # The start is the cheapest guess: uniform, chord or the 1-D time law (rest to rest:
+    # each point's share of the path length through 10τ³ − 15τ⁴ + 6τ⁵).
+    dist = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    share = np.concatenate([[0.0], np.cumsum(dist)]) / dist.sum()
+    tau = np.array([brentq(lambda x, s=s: x**3 * (10 - 15 * x + 6 * x**2) - s, 0, 1)
+                    for s in share[1:-1]])
+    law = mjtf(duration * np.concatenate([[0.0], tau, [1.0]]), points, start=start,
+               end=end)
+    # Guesses are lifted by h_min (1e-3 of the mean) before use: relative 3e-3. With
+    # moving ends a fourth guess (the time law with the end speeds) may be cheaper still.
+    cheapest = min(chord.jerk_cost(), uniform.jerk_cost(), law.jerk_cost())
+    if rest:
+        assert_allclose(opt.info.initial_cost, cheapest, rtol=3e-3)
+    else:
+        assert opt.info.initial_cost <= cheapest * (1 + 3e-3)
 
 
 @pytest.mark.parametrize("method", NLP_METHODS)
@@ -226,41 +241,65 @@ def test_planted_point_to_point_times_are_recovered(rng, method, n, rest):
     assert_allclose(traj.breaks, times, rtol=0, atol=1e-7 * 2.0)
 
 
-# Planted, moving ends, n = 50: seeds on which the optimizers stop at a local minimum.
-# Over seeds 0–39, Newton (default guess) ends above the optimum 16 times, SNOPT 3 times.
+# Planted, moving ends, n = 50: seeds on which a single local solve stops at a local
+# minimum. Over seeds 0–39 from the cheapest guess alone, the dense Newton method ended
+# above the optimum 16 times, SNOPT 3 times (before the global strategy).
 LOCAL_MINIMUM_SEEDS = {"newton": 3, "snopt": 0}  # newton 9.9x, snopt (and newton) 42.9x
 
 
 def test_moving_ends_j_star_has_strict_local_minima():
-    """What the optimizers stop at is a genuine strict local minimum of J*(h) on Σh = T:
-    equal gradient components, positive definite reduced Hessian, cost far above the
-    planted optimum. Not a solver bug; no method is globalized (DESIGN.md suggests
-    several starting guesses)."""
+    """What a single local solve from chord times stops at is a genuine strict local
+    minimum of J*(h) on Σh = T: equal gradient components, positive definite reduced
+    Hessian, cost far above the planted optimum. Not a solver bug: the reason for the
+    global strategy (several starts) when the ends move."""
     motion, times, points, start, end = planted(
         np.random.default_rng(LOCAL_MINIMUM_SEEDS["newton"]), 50, rest=False)
-    traj = mjto(points, 2.0, start=start, end=end, method="newton")
+    traj = mjto(points, 2.0, start=start, end=end, times=chord_times(points, 2.0),
+                method="newton",
+                starts="given")
+    assert traj.info.starts == ("times",)
     h = traj.info.durations
     cost, g, hess = optimal_cost(h, points, start, end, derivatives=2)
     basis = np.linalg.qr(np.column_stack([np.ones(h.size), np.eye(h.size)[:, :-1]]))[0][:, 1:]
     reduced = basis.T @ hess @ basis
     curvature = np.linalg.eigvalsh(reduced)
     assert curvature.min() > 1e-8 * curvature.max()
-    # The Newton step on Σh = T from here is negligible (observed 1.4e-8 s), and so is the
-    # decrease it predicts: a stationary point, 9.9x above the optimum.
+    # The Newton step on Σh = T from here is negligible, and so is the decrease it
+    # predicts: a stationary point, far above the optimum.
     step = basis @ np.linalg.solve(reduced, basis.T @ g)
     assert np.max(np.abs(step)) < 1e-6 * 2.0
     assert 0.5 * abs(g @ step) < 1e-12 * cost
     assert cost > 5 * motion.jerk_cost()
 
 
-@pytest.mark.parametrize("method", ["newton", "snopt"])
-@pytest.mark.xfail(strict=True, reason="local minimum (see LOCAL_MINIMUM_SEEDS and "
-                   "test_moving_ends_j_star_has_strict_local_minima)")
-def test_planted_moving_ends_n50_global_optimum(method):
-    motion, times, points, start, end = planted(
-        np.random.default_rng(LOCAL_MINIMUM_SEEDS[method]), 50, rest=False)
+@pytest.mark.parametrize("method", ["banded", "newton", "snopt"])
+@pytest.mark.parametrize("seed", sorted(set(LOCAL_MINIMUM_SEEDS.values())))
+def test_planted_moving_ends_n50_global_optimum(method, seed):
+    """The default global strategy (every guess when the ends move) finds the planted
+    optimum where one start stopped at a local minimum (failed before the strategy)."""
+    motion, times, points, start, end = planted(np.random.default_rng(seed), 50, rest=False)
     traj = mjto(points, 2.0, start=start, end=end, method=method)
+    assert traj.info.success and len(traj.info.starts) >= 4
     assert_allclose(traj.info.cost, motion.jerk_cost(), rtol=1e-10)
+    assert traj.info.cost == min(traj.info.start_costs)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_moving_ends_default_is_the_best_of_many_starts(seed):
+    """Random moving-end problems at n = 30 (2 of 20 ended 30x above the best of 13
+    starts before the global strategy): the default is within 1e-9 of the best of its own
+    guesses and 8 random starts, each solved from that start alone."""
+    rng = np.random.default_rng(seed)
+    points, duration, start, end = random_problem(rng, 30, 3, rest=False)
+    traj = mjto(points, duration, start=start, end=end)
+    assert traj.info.success
+    best = traj.info.cost
+    for _ in range(8):
+        t = np.sort(rng.uniform(0, duration, size=28))
+        other = mjto(points, duration, start=start, end=end, starts="given",
+                     times=np.concatenate([[0.0], t, [duration]]))
+        best = min(best, other.info.cost)
+    assert traj.info.cost <= best * (1 + 1e-9)
 
 
 # ------------------------------------------------ coincident consecutive points

@@ -1,0 +1,288 @@
+"""The structured (banded) damped Newton method for MJTO, O(n) per iteration.
+
+The durations are parametrized as h = h_min + (T − m·h_min)·softmax(w), so every w is
+feasible (Σh = T, h ≥ h_min). With q = h − h_min, a step δ restricted to the gauge
+qᵀδ = 0 changes h by q∘δ to first order, and the quadratic model of J*(h(w + δ)) is
+
+    (q∘(g − ḡ))ᵀδ + ½ δᵀ B δ,    B = D H D + diag(q∘(g − ḡ)),    D = diag(q),
+
+with g = ∇J*, H = ∇²J*, ḡ = Σqᵢgᵢ / Σqᵢ. H is never formed: it is the Schur complement
+F_hh − F_hz F_zz⁻¹ F_zh of the MJTF optimality system over the interior states z (the
+interior velocities and accelerations, all axes) and the durations. The joint matrix
+
+    M = [[F_zz, F_zh D], [D F_hz, D F_hh D + diag(q∘(g − ḡ)) + λJ·I]]
+
+ordered h₀, z₁, h₁, z₂, …, z_{n−2}, h_{n−2} is banded (half-bandwidth 2d + 2), and its
+Schur complement on the durations is B + λJ·I. One banded Cholesky of M therefore both
+tests that B + λJ·I is positive definite (Levenberg–Marquardt: raise λ until it is) and,
+with two right-hand sides, gives the damped Newton step on qᵀδ = 0 (the second solves
+for the multiplier of the gauge). Each iteration is O(n·d³) time and memory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy.linalg import LinAlgError, solveh_banded
+
+from planner.mj.fixed_times import normalized_states, segment_hessians, solve_states
+
+#: Indices of (v, a) at the start and at the end of a segment in its 6-state order.
+_START, _END = (1, 2), (4, 5)
+
+
+@dataclass
+class Point:
+    """J* and what the Newton model needs at one set of durations."""
+
+    h: np.ndarray
+    y: np.ndarray
+    cost: float
+    grad: np.ndarray = None
+    f_hh: np.ndarray = None
+    mixed: np.ndarray = None
+
+
+def evaluate(problem, h, derivatives: int) -> Point:
+    """J*(h) (derivatives 0) or J*, ∇J*, F_hh and F_zh (derivatives 2), in O(n·d)."""
+    from planner.mj.optimal_times import segment_cost_terms
+
+    z = solve_states(h, problem.points, problem.start, problem.end)
+    y = normalized_states(h, z)
+    point = Point(h, y, float(segment_cost_terms(h, y, 0)[0].sum()))
+    return complete(point) if derivatives else point
+
+
+def complete(point: Point) -> Point:
+    """Adds ∇J*, F_hh and F_zh to a point evaluated without derivatives."""
+    from planner.mj.optimal_times import mixed_terms, segment_cost_terms
+
+    if point.grad is None:
+        _, point.grad, point.f_hh = segment_cost_terms(point.h, point.y, 2)
+        point.mixed = mixed_terms(point.h, point.y)
+    return point
+
+
+@lru_cache(maxsize=16)
+def _layout(n: int, d: int):
+    """Index arrays of the joint banded matrix M for n via points in d dimensions.
+
+    Returns (size, bandwidth, hpos, zz_rows, zz_cols, zz_src, zh_rows, zh_cols, zh_src):
+    positions of the durations in the joint order; for every upper-triangle entry of
+    F_zz (per segment, per axis) its row, column and (segment, a, b) source; the same
+    for F_zh with (segment, state, axis) sources.
+    """
+    m = n - 1
+    block = 2 * d + 1
+    size = m * block - 2 * d
+    hpos = np.arange(m) * block
+
+    def zpos(point, comp, axis):  # comp 0 = velocity, 1 = acceleration
+        return (point - 1) * block + 1 + 2 * axis + comp
+
+    zz_rows, zz_cols, zz_src = [], [], []
+    zh_rows, zh_cols, zh_src = [], [], []
+    seg = np.arange(m)
+    local = [(j, seg, j // 3) for j in _START + _END]  # (state index, segment, 0/1 end)
+    for axis in range(d):
+        for ia, (ja, _, ea) in enumerate(local):
+            pa = seg + ea
+            ok_a = (pa >= 1) & (pa <= n - 2)
+            ca = (ja % 3) - 1
+            rows_a = zpos(pa, ca, axis)
+            zh_rows.append(rows_a[ok_a])
+            zh_cols.append(hpos[ok_a])
+            zh_src.append(np.stack([seg[ok_a], np.full(ok_a.sum(), ja),
+                                    np.full(ok_a.sum(), axis)], axis=1))
+            for jb, _, eb in local[ia:]:
+                pb = seg + eb
+                ok = ok_a & (pb >= 1) & (pb <= n - 2)
+                cb = (jb % 3) - 1
+                zz_rows.append(rows_a[ok])
+                zz_cols.append(zpos(pb, cb, axis)[ok])
+                zz_src.append(np.stack([seg[ok], np.full(ok.sum(), ja),
+                                        np.full(ok.sum(), jb)], axis=1))
+    bandwidth = 2 * d + 2 if n > 2 else 0
+    cat = np.concatenate
+    zz_src = cat(zz_src) if zz_src else np.zeros((0, 3), int)
+    zh_src = cat(zh_src) if zh_src else np.zeros((0, 3), int)
+    zz_rows, zz_cols = cat(zz_rows), cat(zz_cols)
+    zh_rows, zh_cols = cat(zh_rows), cat(zh_cols)
+    # Upper-triangle storage: row <= column.
+    zh_rows, zh_cols = np.minimum(zh_rows, zh_cols), np.maximum(zh_rows, zh_cols)
+    assert np.all(zz_rows <= zz_cols)
+    assert np.all(zz_cols - zz_rows <= bandwidth) and np.all(zh_cols - zh_rows <= bandwidth)
+    out = (size, bandwidth, hpos, zz_rows, zz_cols, zz_src, zh_rows, zh_cols, zh_src)
+    for arr in out[2:]:
+        arr.flags.writeable = False
+    return out
+
+
+class JointSystem:
+    """The banded matrix M at one point, refactored cheaply for each damping λ."""
+
+    def __init__(self, point: Point, q: np.ndarray, gbar: float):
+        n, d = point.y.shape[1] + 1, point.y.shape[2]
+        (size, bw, hpos, zzr, zzc, zzs, zhr, zhc, zhs) = _layout(n, d)
+        self.size, self.bw, self.hpos = size, bw, hpos
+        ab = np.zeros((bw + 1, size))
+        w = segment_hessians(point.h)  # (m, 6, 6)
+        flat = ab.reshape(-1)
+        if zzr.size:
+            idx = (bw + zzr - zzc) * size + zzc
+            flat += np.bincount(idx, weights=w[zzs[:, 0], zzs[:, 1], zzs[:, 2]],
+                                minlength=flat.size)
+            vals = point.mixed[zhs[:, 1], zhs[:, 0], zhs[:, 2]] * q[zhs[:, 0]]
+            idx = (bw + zhr - zhc) * size + zhc
+            flat += np.bincount(idx, weights=vals, minlength=flat.size)
+        self.base = q * q * point.f_hh + q * (point.grad - gbar)
+        self.ab = ab
+        self.scale = point.cost
+
+    def solve(self, damping: float, rhs: np.ndarray):
+        """Solve M(λ)·x = rhs placed on the durations; None if M(λ) is not PD."""
+        ab = self.ab.copy()
+        ab[self.bw, self.hpos] += self.base + damping * self.scale
+        full = np.zeros((self.size, rhs.shape[1]))
+        full[self.hpos] = rhs
+        try:
+            x = solveh_banded(ab, full, lower=False, check_finite=False,
+                              overwrite_ab=True, overwrite_b=True)
+        except LinAlgError:
+            return None
+        return x[self.hpos]
+
+
+@dataclass
+class Outcome:
+    h: np.ndarray
+    status: str
+    converged: bool
+    stalled: bool
+    iterations: int
+    history: list
+
+
+def _softmax(w, h_min, spare):
+    s = np.exp(w - w.max())
+    s /= s.sum()
+    return h_min + spare * s
+
+
+def solve(problem, h0, tolerance: float, max_iterations: int, *,
+          max_step: float = 3.0) -> Outcome:
+    """Damped Newton (Levenberg–Marquardt in a trust region) from durations h0.
+
+    Converged when max qᵢ|gᵢ − ḡ|/J* ≤ tolerance (the gradient of log J* in w); stalled
+    when no step lowers J* or its gradient at working precision before that.
+    """
+    duration, h_min = problem.duration, problem.h_min
+    m = h0.size
+    spare = duration - m * h_min
+    w = np.log(np.maximum(h0 - h_min, 1e-12 * duration) / spare)
+    w -= w.max()
+    h = _softmax(w, h_min, spare)
+    point = evaluate(problem, h, 2)
+    history = [point.cost]
+    damping = 1e-3
+    it = 0
+    while True:
+        q = h - h_min
+        gbar = float(q @ point.grad / q.sum())
+        resid = q * (point.grad - gbar)
+        measure = float(np.max(np.abs(resid)) / point.cost)
+        if measure <= tolerance:
+            return _finish(problem, w, point, q, gbar, resid, h_min, spare, it, history)
+        if it >= max_iterations:
+            return Outcome(h, "iteration limit", False, False, it, history)
+        it += 1
+        system = JointSystem(point, q, gbar)
+        accepted = False
+        for _ in range(60):
+            step = _step(system, damping, resid, q)
+            if step is None:
+                damping = max(damping * 10.0, 1e-8)
+                continue
+            delta, gamma = step
+            big = np.max(np.abs(delta))
+            if big > max_step:
+                damping *= 4.0
+                continue
+            predicted = 0.5 * gamma + 0.5 * damping * point.cost * (delta @ delta)
+            w_new = w + delta
+            w_new -= w_new.max()
+            trial = evaluate(problem, _softmax(w_new, h_min, spare), 0)
+            actual = point.cost - trial.cost
+            if actual > 0:
+                ratio = actual / predicted if predicted > 0 else 0.0
+                if ratio > 0.75:
+                    damping = max(damping / 3.0, 1e-12)
+                elif ratio < 0.25:
+                    damping *= 2.0
+                accepted = True
+                break
+            if predicted <= 1e-14 * point.cost:
+                # Below the resolution of J*: accept a step that shrinks the gradient.
+                candidate = complete(trial)
+                qc = trial.h - h_min
+                gc = float(qc @ candidate.grad / qc.sum())
+                if (np.max(np.abs(qc * (candidate.grad - gc))) / candidate.cost
+                        < measure):
+                    accepted = True
+                    break
+                return Outcome(h, "stalled (no decrease of J* or of its gradient at "
+                               "working precision)", False, True, it, history)
+            damping = max(damping * 10.0, 1e-8)
+        if not accepted:
+            return Outcome(h, "stalled (no acceptable step)", False, True, it, history)
+        w = w_new
+        h = trial.h
+        point = complete(trial)
+        history.append(point.cost)
+
+
+def _step(system: JointSystem, damping, resid, q):
+    """(δ, γ) with (B + λJ)δ = −q∘(g − ḡ) − μq, qᵀδ = 0, γ = −(q∘(g − ḡ))ᵀδ; or None."""
+    x = system.solve(damping, np.column_stack([-resid, q]))
+    if x is None:
+        return None
+    d1, d2 = x[:, 0], x[:, 1]
+    denom = q @ d2
+    if not denom > 0:
+        return None
+    delta = d1 - (q @ d1) / denom * d2
+    return delta, float(-(resid @ delta))
+
+
+def _finish(problem, w, point, q, gbar, resid, h_min, spare, it, history) -> Outcome:
+    """One undamped Newton step from a tolerance-accurate point: near the optimum Newton
+    converges quadratically, so this reaches working precision; kept if no worse."""
+    system = JointSystem(point, q, gbar)
+    step = _step(system, 0.0, resid, q)
+    h = point.h
+    if step is not None and np.max(np.abs(step[0])) < 1.0:
+        w_new = w + step[0]
+        trial = evaluate(problem, _softmax(w_new - w_new.max(), h_min, spare), 0)
+        if trial.cost <= point.cost:
+            h = trial.h
+    return Outcome(h, "converged (gradient of log J* below tolerance)", True, False, it,
+                   history)
+
+
+
+def predicted_decrease(problem, h) -> float:
+    """Relative decrease of J* the (barely damped) Newton model on Σh = T predicts from
+    durations h; ``inf`` when the model is not positive definite there."""
+    point = evaluate(problem, np.asarray(h, dtype=float), 2)
+    q = point.h - problem.h_min
+    gbar = float(q @ point.grad / q.sum())
+    resid = q * (point.grad - gbar)
+    system = JointSystem(point, q, gbar)
+    for damping in (0.0, 1e-12, 1e-9):
+        step = _step(system, damping, resid, q)
+        if step is not None:
+            return max(0.5 * step[1] + 0.5 * damping * point.cost * (step[0] @ step[0]),
+                       0.0) / point.cost
+    return float("inf")
