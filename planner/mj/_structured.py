@@ -27,7 +27,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import LinAlgError, solveh_banded
 
-from planner.mj.fixed_times import normalized_states, segment_hessians, solve_states
+from planner.mj import _basis
+from planner.mj.fixed_times import normalized_states, solve_states
 
 #: Indices of (v, a) at the start and at the end of a segment in its 6-state order.
 _START, _END = (1, 2), (4, 5)
@@ -67,57 +68,47 @@ def complete(point: Point) -> Point:
 
 @lru_cache(maxsize=16)
 def _layout(n: int, d: int):
-    """Index arrays of the joint banded matrix M for n via points in d dimensions.
+    """Where the entries of the joint banded matrix M go, for n via points in d axes.
 
-    Returns (size, bandwidth, hpos, zz_rows, zz_cols, zz_src, zh_rows, zh_cols, zh_src):
-    positions of the durations in the joint order; for every upper-triangle entry of
-    F_zz (per segment, per axis) its row, column and (segment, a, b) source; the same
-    for F_zh with (segment, state, axis) sources.
+    The order h₀, z₁, h₁, …, z_{n−2}, h_{n−2} repeats with period 2d + 1, so each kind of
+    entry (F_zz[a, b] of segment-local states a ≤ b and one axis, or F_zh[a] of one axis)
+    fills one row of the upper band storage at evenly spaced columns. Returns (size,
+    bandwidth, hpos, entries) with entries a list of (kind, a, b, axis, band_row,
+    first_column, first_segment, last_segment + 1).
     """
     m = n - 1
     block = 2 * d + 1
     size = m * block - 2 * d
+    bandwidth = 2 * d + 2 if n > 2 else 0
     hpos = np.arange(m) * block
 
-    def zpos(point, comp, axis):  # comp 0 = velocity, 1 = acceleration
-        return (point - 1) * block + 1 + 2 * axis + comp
+    def zpos(point, j, axis):  # j: segment-local state 1, 2 (start) or 4, 5 (end)
+        return (point - 1) * block + 1 + 2 * axis + (j % 3) - 1
 
-    zz_rows, zz_cols, zz_src = [], [], []
-    zh_rows, zh_cols, zh_src = [], [], []
-    seg = np.arange(m)
-    local = [(j, seg, j // 3) for j in _START + _END]  # (state index, segment, 0/1 end)
+    def segments(*js):  # segments whose states js all sit at interior points
+        lo = max(1 - j // 3 for j in js)
+        hi = min(n - 2 - j // 3 for j in js) + 1
+        return max(lo, 0), min(hi, m)
+
+    entries = []
+    pairs = [(1, 1), (1, 2), (2, 2), (4, 4), (4, 5), (5, 5), (1, 4), (1, 5), (2, 4),
+             (2, 5)]
     for axis in range(d):
-        for ia, (ja, _, ea) in enumerate(local):
-            pa = seg + ea
-            ok_a = (pa >= 1) & (pa <= n - 2)
-            ca = (ja % 3) - 1
-            rows_a = zpos(pa, ca, axis)
-            zh_rows.append(rows_a[ok_a])
-            zh_cols.append(hpos[ok_a])
-            zh_src.append(np.stack([seg[ok_a], np.full(ok_a.sum(), ja),
-                                    np.full(ok_a.sum(), axis)], axis=1))
-            for jb, _, eb in local[ia:]:
-                pb = seg + eb
-                ok = ok_a & (pb >= 1) & (pb <= n - 2)
-                cb = (jb % 3) - 1
-                zz_rows.append(rows_a[ok])
-                zz_cols.append(zpos(pb, cb, axis)[ok])
-                zz_src.append(np.stack([seg[ok], np.full(ok.sum(), ja),
-                                        np.full(ok.sum(), jb)], axis=1))
-    bandwidth = 2 * d + 2 if n > 2 else 0
-    cat = np.concatenate
-    zz_src = cat(zz_src) if zz_src else np.zeros((0, 3), int)
-    zh_src = cat(zh_src) if zh_src else np.zeros((0, 3), int)
-    zz_rows, zz_cols = cat(zz_rows), cat(zz_cols)
-    zh_rows, zh_cols = cat(zh_rows), cat(zh_cols)
-    # Upper-triangle storage: row <= column.
-    zh_rows, zh_cols = np.minimum(zh_rows, zh_cols), np.maximum(zh_rows, zh_cols)
-    assert np.all(zz_rows <= zz_cols)
-    assert np.all(zz_cols - zz_rows <= bandwidth) and np.all(zh_cols - zh_rows <= bandwidth)
-    out = (size, bandwidth, hpos, zz_rows, zz_cols, zz_src, zh_rows, zh_cols, zh_src)
-    for arr in out[2:]:
-        arr.flags.writeable = False
-    return out
+        for ja, jb in pairs:
+            lo, hi = segments(ja, jb)
+            if lo >= hi:
+                continue
+            r, c = zpos(lo + ja // 3, ja, axis), zpos(lo + jb // 3, jb, axis)
+            r, c = min(r, c), max(r, c)
+            entries.append(("zz", ja, jb, axis, bandwidth + r - c, c, lo, hi))
+        for j in _START + _END:
+            lo, hi = segments(j)
+            if lo >= hi:
+                continue
+            r, c = zpos(lo + j // 3, j, axis), hpos[lo]
+            r, c = min(r, c), max(r, c)
+            entries.append(("zh", j, None, axis, bandwidth + r - c, c, lo, hi))
+    return size, bandwidth, hpos, entries
 
 
 class JointSystem:
@@ -125,18 +116,24 @@ class JointSystem:
 
     def __init__(self, point: Point, q: np.ndarray, gbar: float):
         n, d = point.y.shape[1] + 1, point.y.shape[2]
-        (size, bw, hpos, zzr, zzc, zzs, zhr, zhc, zhs) = _layout(n, d)
+        size, bw, hpos, entries = _layout(n, d)
+        block = 2 * d + 1
         self.size, self.bw, self.hpos = size, bw, hpos
         ab = np.zeros((bw + 1, size))
-        w = segment_hessians(point.h)  # (m, 6, 6)
-        flat = ab.reshape(-1)
-        if zzr.size:
-            idx = (bw + zzr - zzc) * size + zzc
-            flat += np.bincount(idx, weights=w[zzs[:, 0], zzs[:, 1], zzs[:, 2]],
-                                minlength=flat.size)
-            vals = point.mixed[zhs[:, 1], zhs[:, 0], zhs[:, 2]] * q[zhs[:, 0]]
-            idx = (bw + zhr - zhc) * size + zhc
-            flat += np.bincount(idx, weights=vals, minlength=flat.size)
+        h = point.h
+        inv = [np.ones_like(h), 1.0 / h]
+        for _ in range(4):
+            inv.append(inv[-1] * inv[1])
+        zz = {}
+        zh = point.mixed * q[None, :, None]  # (6, m, d)
+        for kind, a, b, axis, row, col, lo, hi in entries:
+            cols = slice(col, col + block * (hi - lo), block)
+            if kind == "zz":
+                if (a, b) not in zz:
+                    zz[a, b] = _basis.K[a, b] * inv[-_basis.EXPONENT[a, b]]
+                ab[row, cols] += zz[a, b][lo:hi]
+            else:
+                ab[row, cols] += zh[a, lo:hi, axis]
         self.base = q * q * point.f_hh + q * (point.grad - gbar)
         self.ab = ab
         self.scale = point.cost
@@ -153,7 +150,6 @@ class JointSystem:
         except LinAlgError:
             return None
         return x[self.hpos]
-
 
 @dataclass
 class Outcome:
