@@ -33,7 +33,7 @@ def synthetic_primitive(rng, name: str, n: int = 20) -> Primitive:
     pts[:, 2] = 0.01 * rng.normal() * np.sin(np.pi * s)
     pts[:, 0] += 0.1 * s
     duration = rng.uniform(0.8, 1.2)
-    times = mjto(pts, duration, times=chord_times(pts, duration), method="newton").breaks
+    times = mjto(pts, duration, times=chord_times(pts, duration)).breaks
     return Primitive(name=name, times=times, points=pts, frame="writing_plane")
 
 
@@ -75,8 +75,8 @@ def bench(count: int, repeat: int, rng, mjto_method: str) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="5 primitives only")
-    parser.add_argument("--mjto-method", default="newton",
-                        help="planner.mj.mjto method of the reference (default newton)")
+    parser.add_argument("--mjto-method", default="banded",
+                        help="planner.mj.mjto method of the reference (default banded)")
     args = parser.parse_args()
     rng = np.random.default_rng(20261215)
     bench(5, 5, rng, args.mjto_method)

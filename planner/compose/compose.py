@@ -242,7 +242,7 @@ def _check_items(items) -> list[Item]:
 # ------------------------------------------------------------------ the solve
 def compose(items, *, method: str = "optimized", start=None, end=None,
             variability: Variability | None = None, seed=None,
-            mjto_method: str = "newton") -> Composition:
+            mjto_method: str = "banded") -> Composition:
     """Composes placed primitives into one trajectory (Ch. 4; semantics in the module doc).
 
     Args:
@@ -251,7 +251,8 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
         start, end: ``None`` (the first / last primitive's own placed condition) or a
             ``(velocity, acceleration)`` pair (m/s, m/s²) at the show's first / last point.
         variability: optional `Variability`; ``seed`` (int) makes it reproducible.
-        mjto_method: the `planner.mj.mjto` method of ``"mjto"``.
+        mjto_method: the `planner.mj.mjto` method of ``"mjto"`` (started from the
+            optimized composition's via times, ``starts="given"``).
 
     Returns:
         The `Composition`.
@@ -370,7 +371,7 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     if method == "mjto":
         t_mjto = time.perf_counter()
         trajectory = mjto(points, times[-1], start=show_start, end=show_end, times=times,
-                          method=mjto_method)
+                          method=mjto_method, starts="given")
         info = {**info, "mjto": trajectory.info, "mjto_seconds":
                 time.perf_counter() - t_mjto}
         times = trajectory.breaks.copy()

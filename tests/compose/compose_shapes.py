@@ -13,7 +13,7 @@ def make_primitive(name, points, duration=1.0, *, optimal=True, **kwargs):
     points = np.asarray(points, dtype=float)
     times = chord_times(points, duration)
     if optimal:
-        times = mjto(points, duration, times=times, method="newton").breaks
+        times = mjto(points, duration, times=times).breaks
     return Primitive(name=name, times=times, points=points, **kwargs)
 
 
