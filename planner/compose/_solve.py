@@ -20,7 +20,7 @@ and ∫ẋ dt = Δp, so J_V = (½ h⁻¹ yᵀMy − v̄·Δp)/|v̄|² + h/2 in c
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
+from scipy.linalg import LinAlgError, cho_factor, cho_solve, cho_solve_banded, cholesky_banded
 
 from planner.errors import SolverError
 from planner.mj import _basis
@@ -98,6 +98,7 @@ class Factored:
         rhs[-1, 0] -= _K[1, 4] * hf ** _E[1, 4] * vf + _K[1, 5] * hf ** _E[1, 5] * af
         rhs[-1, 1] -= _K[2, 4] * hf ** _E[2, 4] * vf + _K[2, 5] * hf ** _E[2, 5] * af
         try:
+            self.ab = ab
             self.factor = cholesky_banded(ab, lower=False, check_finite=False)
         except LinAlgError as exc:  # pragma: no cover - H is positive definite
             raise SolverError(f"the composed MJTF system is not positive definite ({exc})"
@@ -105,6 +106,25 @@ class Factored:
         sol = self.solve(rhs.reshape(nu, d)).reshape(q, 2, d)
         z[1, 1:-1] = sol[:, 0]
         z[2, 1:-1] = sol[:, 1]
+
+    def entries(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """H[rows, cols] (broadcast index arrays); zero outside the band."""
+        lo, hi = np.minimum(rows, cols), np.maximum(rows, cols)
+        bw = self.ab.shape[0] - 1
+        inside = hi - lo <= bw
+        out = np.zeros(np.broadcast(rows, cols).shape)
+        out[inside] = self.ab[(bw - (hi - lo))[inside], hi[inside]]
+        return out
+
+    def times(self, x: np.ndarray) -> np.ndarray:
+        """H @ x for x of shape (2(n−2), m)."""
+        ab, bw = self.ab, self.ab.shape[0] - 1
+        y = ab[bw][:, None] * x
+        for k in range(1, bw + 1):
+            band = ab[bw - k, k:][:, None]  # H[j−k, j] for j = k…
+            y[:-k] += band * x[k:]
+            y[k:] += band * x[:-k]
+        return y
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """H⁻¹ rhs for rhs of shape (2(n−2), d)."""
@@ -187,10 +207,10 @@ def _hessian(fac, seg, h, y, my, ky, key, mixed, lam, norm2, alpha):
         ∇²Φ = L_ττ + L_τu S + Sᵀ L_uτ + Sᵀ L_uu S,   S = du/dτ = −H⁻¹ ∂_τ∇_u F.
 
     Every term but S is local to a transition segment (transitions share no via point:
-    an item has at least one segment); S costs one solve with k·d right-hand sides.
+    an item has at least one segment), and only S at the transition states is needed:
+    −(H⁻¹)_TT C, with (H⁻¹)_TT the inverse of the Schur complement on those states.
     """
     k, d = seg.size, fac.z.shape[2]
-    q = fac.q
     e = _POW
     w = alpha / norm2  # weight of V in Φ, (k,)
     mu = np.zeros((6, k, d))
@@ -211,14 +231,11 @@ def _hessian(fac, seg, h, y, my, ky, key, mixed, lam, norm2, alpha):
     dexp = (ee - 6.0)[np.ix_(_FREE, _FREE)]
     dmat = kab[None] * h[:, None, None] ** dexp[None]  # (k, 4, 4)
     a = w[None, :, None] * v_zh[_FREE] + np.einsum("kab,akd->bkd", dmat, mu[_FREE])  # (4,k,d)
-    # S = −H⁻¹ C, C_k = ∂G/∂h of segment k on its free rows.
-    c = np.zeros((q, 2, k, d))
-    cols = np.arange(k)
-    c[seg - 1, 0, cols], c[seg - 1, 1, cols] = mixed[1], mixed[2]
-    c[seg, 0, cols], c[seg, 1, cols] = mixed[4], mixed[5]
-    sens = -fac.solve(c.reshape(2 * q, k * d)).reshape(q, 2, k, d)
-    # T[i, b, j, :]: sensitivity of transition i's free state b to τ_j.
-    t = np.stack([sens[seg - 1, 0], sens[seg - 1, 1], sens[seg, 0], sens[seg, 1]], axis=1)
+    # T[i, b, j, :]: sensitivity of transition i's free state b to τ_j, from the Schur
+    # complement on the transition states (`_transition_inverse`).
+    cbd = np.zeros((k, 4, k, d))  # C block diagonal: transition j's column on its rows
+    cbd[np.arange(k), :, np.arange(k), :] = mixed[_FREE].transpose(1, 0, 2)
+    t = -_transition_solve(fac, seg, cbd.reshape(4 * k, k * d)).reshape(k, 4, k, d)
     # Q_i = w_i ∂²V/∂z² on the free states: M_ab h^(e_a + e_b − 1).
     qmat = w[:, None, None] * M_VELOCITY[np.ix_(_FREE, _FREE)][None] * h[:, None, None] ** (
         (ee - 1.0)[np.ix_(_FREE, _FREE)][None])
@@ -227,3 +244,80 @@ def _hessian(fac, seg, h, y, my, ky, key, mixed, lam, norm2, alpha):
     flat_t = t.transpose(0, 1, 3, 2).reshape(-1, k)
     quad = flat_t.T @ qt.transpose(0, 1, 3, 2).reshape(-1, k)
     return np.diag(ell) + cross + cross.T + quad
+
+
+def _transition_inverse(fac: Factored, seg: np.ndarray) -> np.ndarray:
+    """(H⁻¹)_TT, shape (4k, 4k) (see `_transition_solve`)."""
+    return _transition_solve(fac, seg, np.eye(4 * seg.size))
+
+
+def _transition_solve(fac: Factored, seg: np.ndarray, rhs_tt: np.ndarray) -> np.ndarray:
+    """(H⁻¹)_TT @ rhs_tt, with (H⁻¹)_TT (4k, 4k) the block of the inverse Hessian on the
+    transition states T (v, a at both ends of every transition segment; the same for
+    every axis).
+
+    The other states I (inside the items) couple only with their own item's entry and
+    exit states, so H_II is block diagonal by item and one banded solve with four
+    right-hand sides (entry v, entry a, exit v, exit a, every item's columns stacked in
+    one: their supports are disjoint) gives H_II⁻¹ H_IT for all items. Then
+    (H⁻¹)_TT = Σ⁻¹ with Σ = H_TT − H_TI H_II⁻¹ H_IT. A solve of H with dense
+    right-hand sides would do too, but its columns decay geometrically along the chain
+    into subnormal numbers, which made it 10–100× slower.
+    """
+    k = seg.size
+    rows = np.stack([2 * (seg - 1), 2 * (seg - 1) + 1, 2 * seg, 2 * seg + 1], axis=1).ravel()
+    nu = 2 * fac.q
+    is_t = np.zeros(nu, dtype=bool)
+    is_t[rows] = True
+    # Ĥ: H with the T rows and columns replaced by the identity (block diagonal H_II).
+    ab = fac.ab.copy()
+    bw = ab.shape[0] - 1
+    ab[bw, rows] = 1.0
+    for off in range(1, bw + 1):
+        cols = np.arange(off, nu)
+        cut = is_t[cols] | is_t[cols - off]
+        ab[bw - off, off:][cut] = 0.0
+    factor = cholesky_banded(ab, lower=False, check_finite=False)
+    # Right-hand sides: column c holds H[I, t] for the c-th entry/exit state t of every
+    # item (entry = end of the transition before it, exit = start of the one after).
+    rhs_t = np.zeros((nu, 4))
+    entry = rows.reshape(k, 4)[:, 2:]  # item j+1's entry states: transition j's end
+    exit_ = rows.reshape(k, 4)[:, :2]  # item j's exit states: transition j's start
+    rhs_t[entry[:, 0], 0] = rhs_t[entry[:, 1], 1] = 1.0
+    rhs_t[exit_[:, 0], 2] = rhs_t[exit_[:, 1], 3] = 1.0
+    rhs = fac.times(rhs_t)
+    rhs[is_t] = 0.0
+    x = cho_solve_banded((factor, False), rhs, check_finite=False)
+    x[is_t] = 0.0
+    coupled = fac.times(x)  # H_TI H_II⁻¹ H_IT, item by item, at the T rows
+    # H_TT: T states couple only within the band (rows sorted, so within 7 T indices).
+    sigma = np.zeros((4 * k, 4 * k))
+    for off in range(8):
+        i = np.arange(4 * k - off)
+        vals = fac.entries(rows[i], rows[i + off])
+        sigma[i, i + off] = vals
+        sigma[i + off, i] = vals
+    # Item between transitions j and j+1: its states are T indices 4j+2, 4j+3 (entry,
+    # from transition j) and 4(j+1), 4(j+1)+1 (exit, into transition j+1).
+    for col, group in ((0, 2), (1, 3), (2, 0), (3, 1)):
+        # Column ``col`` came from state ``group`` of each transition's layout.
+        src = np.arange(k) * 4 + group
+        for target in (2, 3, 0, 1):
+            dst = np.arange(k) * 4 + target
+            # Pair only states of the same item: entry states of transition j's end
+            # (item j+1) with exit states of transition j+1's start (item j+1).
+            if group >= 2 and target >= 2:
+                a, b = dst, src
+            elif group >= 2 and target < 2:
+                a, b = dst[1:], src[:-1]
+            elif group < 2 and target >= 2:
+                a, b = dst[:-1], src[1:]
+            else:
+                a, b = dst, src
+            sigma[a, b] -= coupled[rows[a], col]
+    try:
+        factor = cho_factor(sigma, check_finite=False)
+    except LinAlgError as exc:  # pragma: no cover - Σ is positive definite
+        raise SolverError(f"the transition Schur complement is not positive definite "
+                          f"({exc})") from None
+    return cho_solve(factor, rhs_tt, check_finite=False)

@@ -39,6 +39,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from planner.compose._solve import Factored, transition_criterion
 from planner.compose.items import Item, Transition, Variability
@@ -204,6 +205,9 @@ def _own_trajectory(p: _Placed) -> Trajectory:
     return mjtf(times, p.points, start=p.start, end=p.end)
 
 
+_GAUSS = np.polynomial.legendre.leggauss(8)
+
+
 def _halves(tr: Trajectory):
     """Displacements and path lengths over the first and second halves of ``tr``:
     ((d_first, d_second) (2, 3) m, (l_first, l_second) (2,) m). Path lengths by 8-point
@@ -211,7 +215,7 @@ def _halves(tr: Trajectory):
     t0, t1 = tr.start_time, tr.end_time
     mid = 0.5 * (t0 + t1)
     x = tr.eval(np.array([t0, mid, t1]))
-    nodes, weights = np.polynomial.legendre.leggauss(8)
+    nodes, weights = _GAUSS
     edges = np.unique(np.concatenate([tr.breaks, [mid]]))
     lo, hi = edges[:-1], edges[1:]
     t = (0.5 * (hi - lo)[:, None] * (nodes[None, :] + 1) + lo[:, None])
@@ -359,8 +363,10 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     info: dict = {}
     free = np.array([m == "optimized" for m in modes], dtype=bool)
     if method in ("optimized", "mjto") and free.any():
-        tau, info = _optimize(tau, free, durations, points, show_start, show_end, tseg,
-                              vbar, norm2, alphas)
+        # One BLAS thread: the dense calls are small, and threads only add contention.
+        with threadpool_limits(limits=1, user_api="blas"):
+            tau, info = _optimize(tau, free, durations, points, show_start, show_end,
+                                  tseg, vbar, norm2, alphas)
     h = durations(tau)
     times = np.concatenate([[0.0], np.cumsum(h)])
     if method == "assembly":

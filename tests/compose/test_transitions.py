@@ -18,7 +18,9 @@ def random_problem(rng, n=30):
     h = rng.uniform(0.1, 0.5, n - 1)
     start = (rng.normal(size=3), rng.normal(size=3))
     end = (rng.normal(size=3), rng.normal(size=3))
-    seg = np.sort(rng.choice(np.arange(1, n - 2), size=4, replace=False))
+    # Transitions share no via point: odd segment indices are at least 2 apart (an item
+    # between two of them 2 apart has one segment and no interior point).
+    seg = np.sort(rng.choice(np.arange(1, n - 2, 2), size=4, replace=False))
     vbar = rng.normal(size=(4, 3))
     return h, pts, start, end, seg, vbar, np.sum(vbar**2, axis=1), rng.uniform(0.5, 1, 4)
 
@@ -28,6 +30,24 @@ def test_factored_states_equal_the_mj_solver(rng):
     fac = Factored(h, pts, start, end)
     z = solve_states(h, pts, start, end)
     np.testing.assert_allclose(fac.z, z, rtol=0, atol=1e-10 * np.max(np.abs(z)))
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_transition_block_of_the_inverse_hessian(rng, case):
+    from planner.compose._solve import _transition_inverse
+
+    h, pts, start, end, seg, *_ = random_problem(rng, n=12 + 6 * case)
+    if case == 0:
+        seg = np.array([1, 3, 5, 8])  # one-segment items, and one with a single interior
+    fac = Factored(h, pts, start, end)
+    nu = 2 * fac.q
+    dense = fac.entries(np.arange(nu)[:, None], np.arange(nu)[None, :])
+    rows = np.stack([2 * (seg - 1), 2 * (seg - 1) + 1, 2 * seg, 2 * seg + 1], 1).ravel()
+    ref = np.linalg.inv(dense)[np.ix_(rows, rows)]
+    np.testing.assert_allclose(_transition_inverse(fac, seg), ref, rtol=0,
+                               atol=1e-9 * np.max(np.abs(ref)))
+    x = rng.normal(size=(nu, 2))
+    np.testing.assert_allclose(fac.times(x), dense @ x, rtol=1e-13, atol=1e-13)
 
 
 def test_jv_closed_form_equals_quadrature(rng):
