@@ -49,6 +49,25 @@ def test_bad_transition(kwargs, name):
     assert err.value.name == name
 
 
+def test_fixed_transition_without_duration_says_so():
+    with pytest.raises(InputError, match="needs a duration"):
+        Transition(mode="fixed")
+
+
+def test_transition_optimization_that_does_not_converge_raises(monkeypatch):
+    import importlib
+
+    from planner.errors import SolverError
+
+    module = importlib.import_module("planner.compose.compose")
+
+    monkeypatch.setattr(module, "OPTIMIZE_MAX_ITERATIONS", 1)
+    items = [Item(primitive=line()), Item(primitive=line(), placement=Placement(
+        translation=[0.3, 0.1, 0]))]
+    with pytest.raises(SolverError, match="did not converge in 1 iterations"):
+        compose(items, method="optimized")
+
+
 @pytest.mark.parametrize("kwargs, name", [
     ({"points": -0.001}, "variability.points"), ({"times": 1.0}, "variability.times"),
     ({"times": -0.1}, "variability.times"), ({"points": "x"}, "variability.points"),
@@ -79,9 +98,10 @@ def test_bad_compose_arguments():
     with pytest.raises(InputError) as err:
         compose([item, "loop"])
     assert err.value.name == "items" and err.value.index == 1
-    with pytest.raises(InputError) as err:
-        compose("line")
-    assert err.value.name == "items"
+    for bad in ("line", 42):
+        with pytest.raises(InputError) as err:
+            compose(bad)
+        assert err.value.name == "items" and "list of Item" in str(err.value)
     with pytest.raises(InputError) as err:
         compose([item], method="best")
     assert err.value.name == "method"

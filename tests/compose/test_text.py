@@ -95,5 +95,20 @@ def test_letters_must_be_writing_plane_primitives():
     assert err.value.index == "e"
 
 
+def test_flat_letters_cannot_be_scaled_to_a_height():
+    flat = make_primitive("flat", np.c_[np.linspace(0, 0.01, 4), np.zeros(4), np.zeros(4)],
+                          0.3, frame="writing_plane")
+    with pytest.raises(InputError, match="no height") as err:
+        expand_text("f", {"f": flat}, height=0.02)
+    assert err.value.name == "letters"
+    assert len(expand_text("f", {"f": flat})) == 1  # without a height it is fine
+
+
+def test_negative_space():
+    with pytest.raises(InputError) as err:
+        expand_text("h e", LETTERS, space=-0.01)
+    assert err.value.name == "space"
+
+
 def test_items_are_items():
     assert all(isinstance(it, Item) for it in expand_text("hey", LETTERS))
