@@ -7,9 +7,10 @@
 Prints, never asserts. Synthetic, seeded primitives: smooth random curves (a few
 harmonics, 0.1 m across) through 20 via points over about 1 s, at rest at both ends, with
 their own MJTO via times (as a library stores them, §4.1); placed 0.15 m apart along x.
-For each method: the solve time (minimum over repetitions, methods interleaved; MJTO once), the
-duration, the jerk cost and its ratio to ``"mjto"`` (computed in the same run; the
-seed's reference of §4.4).
+For each method: the solve time (wall and process CPU time, minimum over repetitions,
+methods interleaved; MJTO once), the duration, the jerk cost and its ratio to ``"mjto"``
+(computed in the same run; the seed's reference of §4.4). On a shared machine the CPU
+time is the figure to read: the wall time adds the waits for a core.
 """
 
 from __future__ import annotations
@@ -50,22 +51,26 @@ def bench(count: int, repeat: int, rng, mjto_method: str) -> None:
     fast = [m for m in METHODS if m != "mjto"]
     results = {m: compose(items, method=m) for m in fast}  # warm-up and results
     best = dict.fromkeys(fast, np.inf)
+    cpu = dict.fromkeys(fast, np.inf)
     for _ in range(repeat):
         for m in fast:
-            began = time.perf_counter()
+            began, began_cpu = time.perf_counter(), time.process_time()
             compose(items, method=m)
             best[m] = min(best[m], time.perf_counter() - began)
+            cpu[m] = min(cpu[m], time.process_time() - began_cpu)
     # MJTO once: it is the slow reference.
+    began_cpu = time.process_time()
     results["mjto"] = compose(items, method="mjto", mjto_method=mjto_method)
+    cpu["mjto"] = time.process_time() - began_cpu
     best["mjto"] = results["mjto"].solve_seconds
     ref = results["mjto"]
-    print(f"{'method':>13} {'ms':>10} {'duration s':>11} {'jerk m²/s⁵':>12} {'÷ mjto':>7} "
-          f"{'J·T⁵ ÷ mjto':>12}")
+    print(f"{'method':>13} {'ms':>10} {'CPU ms':>8} {'duration s':>11} {'jerk m²/s⁵':>12} "
+          f"{'÷ mjto':>7} {'J·T⁵ ÷ mjto':>12}")
     for m in METHODS:
         c = results[m]
         scale_free = c.jerk_cost * c.duration**5 / (ref.jerk_cost * ref.duration**5)
-        print(f"{m:>13} {best[m] * 1e3:10.2f} {c.duration:11.4f} {c.jerk_cost:12.5g} "
-              f"{c.jerk_cost / ref.jerk_cost:7.3f} {scale_free:12.3f}")
+        print(f"{m:>13} {best[m] * 1e3:10.2f} {cpu[m] * 1e3:8.2f} {c.duration:11.4f} "
+              f"{c.jerk_cost:12.5g} {c.jerk_cost / ref.jerk_cost:7.3f} {scale_free:12.3f}")
     opt = results["optimized"].info
     print(f"optimized: {opt['iterations']} Newton iterations, {opt['evaluations']} "
           f"evaluations ({opt['status']}); mjto: {ref.info['mjto'].method}, "

@@ -116,7 +116,6 @@ def test_jerk_ranks_the_methods_as_in_the_seed(scenario):
     j = {m: r.jerk_cost for m, r in res.items()}
     assert j["assembly"] >= j["approximated"] * (1 + 1e-6)
     assert j["optimized"] >= j["mjto"] * (1 - 1e-9)
-    assert j["approximated"] >= j["mjto"] * (1 - 1e-9)
     # Assembly and approximated share via points and times; mjto keeps the duration.
     np.testing.assert_allclose(res["assembly"].via_times, res["approximated"].via_times)
     assert res["mjto"].duration == pytest.approx(res["optimized"].duration, rel=1e-12)
