@@ -158,7 +158,8 @@ def transition_criterion(fac: Factored, seg: np.ndarray, vbar: np.ndarray,
 
     Returns:
         (Φ, J_V (k,), dΦ/dτ (k,)) — the gradient only when ``gradient``; with ``hessian``
-        a fourth entry, d²Φ/dτ² (k, k), exact (see `_hessian`).
+        a fourth entry, d²Φ/dτ² (k, k), exact (see `_hessian`), or with
+        ``hessian="lazy"`` a function computing it.
     """
     h = fac.h[seg]
     y = fac.segment_states(seg)  # (6, k, d)
@@ -195,6 +196,9 @@ def transition_criterion(fac: Factored, seg: np.ndarray, vbar: np.ndarray,
     grad = direct - adj
     if not hessian:
         return phi, jv, grad
+    if hessian == "lazy":
+        return phi, jv, grad, lambda: _hessian(fac, seg, h, y, my, ky, key, mixed, lam,
+                                               norm2, alpha)
     return phi, jv, grad, _hessian(fac, seg, h, y, my, ky, key, mixed, lam, norm2, alpha)
 
 

@@ -34,6 +34,7 @@ on log durations with the exact adjoint gradient and Hessian) and ``"mjto"`` (ev
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -56,6 +57,9 @@ OPTIMIZED_RANGE = 100.0
 
 #: Fallback thresholds of Eq. 4.1/4.3 (fractions of the neighbours' mean speed s̄).
 APPROX_SPEED_FLOOR = 0.1
+
+#: Optimized transitions above which BLAS is held at one thread during the solve.
+SINGLE_THREAD_ABOVE = 8
 
 #: Iteration limit of the transition optimization (Newton).
 OPTIMIZE_MAX_ITERATIONS = 100
@@ -363,8 +367,11 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     info: dict = {}
     free = np.array([m == "optimized" for m in modes], dtype=bool)
     if method in ("optimized", "mjto") and free.any():
-        # One BLAS thread: the dense calls are small, and threads only add contention.
-        with threadpool_limits(limits=1, user_api="blas"):
+        # One BLAS thread: the dense calls are small, and threads only add contention
+        # (below a few transitions the limit costs more than it saves).
+        limit = (threadpool_limits(limits=1, user_api="blas")
+                 if free.sum() > SINGLE_THREAD_ABOVE else contextlib.nullcontext())
+        with limit:
             tau, info = _optimize(tau, free, durations, points, show_start, show_end,
                                   tseg, vbar, norm2, alphas)
     h = durations(tau)
@@ -437,18 +444,26 @@ def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alph
     lo, hi = u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)
     evaluations = 0
 
-    def fun(u, hessian=True):
+    def fun(u):
+        """Φ, its gradient in u, and a function giving its Hessian in u (computed only
+        for the points a Newton step is taken from)."""
         nonlocal evaluations
         evaluations += 1
         tau[free] = np.exp(u)
         fac = Factored(durations(tau), points, start, end)
-        out = transition_criterion(fac, tseg, vbar, norm2, alphas, hessian=hessian)
-        tf = tau[free]
-        g = (out[2] * tau)[free]
-        if not hessian:
-            return out[0], g, None
-        hess = out[3][np.ix_(free, free)] * np.outer(tf, tf) + np.diag(g)
-        return out[0], g, hess
+        phi, _, grad, hess_tau = transition_criterion(fac, tseg, vbar, norm2, alphas,
+                                                      hessian="lazy")
+        tf = tau[free].copy()
+        g = (grad * tau)[free]
+
+        cache = []
+
+        def hess():
+            if not cache:
+                cache.append(hess_tau()[np.ix_(free, free)] * np.outer(tf, tf) + np.diag(g))
+            return cache[0]
+
+        return phi, g, hess
 
     phi, g, hess = fun(u)
     phi0 = phi
@@ -464,7 +479,7 @@ def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alph
         if ga.size == 0 or np.max(np.abs(ga)) <= 1e-10 * phi:
             status, success = "gradient below tolerance", True
             break
-        ha = hess[np.ix_(act, act)]
+        ha = hess()[np.ix_(act, act)]
         scale = float(np.mean(np.abs(np.diag(ha)))) or 1.0
         while True:
             try:
