@@ -236,3 +236,23 @@ def test_contact_flags(rng):
                 True,  # forced
                 True, True, False, True]  # a
     np.testing.assert_array_equal(c.contact, expected)
+
+
+def test_entry_and_exit_off_the_via_points_are_joined_at_the_mean_speed(rng):
+    base = random_primitive(rng, "p", 6, contact=np.ones(5, bool))
+    entry = base.points[0] + [-0.02, 0.0, 0.0]
+    exit_ = base.points[-1] + [0.0, -0.03, 0.0]
+    prim = base.replace(entry=entry, exit=exit_, anchor=entry)
+    items = [Item(primitive=prim, placement=Placement(time_scale=2.0)),
+             Item(primitive=prim, placement=Placement(translation=[0.3, 0, 0]))]
+    c = compose(items, method="approximated")
+    assert c.via_points.shape == (2 * 8, 3)
+    np.testing.assert_allclose(c.via_points[0], 0.0, atol=1e-15)  # the anchor is the entry
+    np.testing.assert_allclose(c.via_points[7], exit_ - entry, atol=1e-15)
+    speed = np.sum(np.linalg.norm(np.diff(base.points, axis=0), axis=1)) / base.duration
+    h = np.diff(c.via_times)
+    assert h[0] == pytest.approx(2.0 * 0.02 / speed, rel=1e-12)
+    assert h[6] == pytest.approx(2.0 * 0.03 / speed, rel=1e-12)
+    np.testing.assert_allclose(h[1:6], 2.0 * np.diff(base.times), rtol=1e-12)
+    assert not c.contact[0] and not c.contact[6] and c.contact[1:6].all()
+    assert c.segment_kind[7] == "transition" and list(c.segment_kind[:7]) == ["primitive"] * 7
