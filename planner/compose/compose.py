@@ -16,8 +16,10 @@ Semantics (the choices the seed leaves open):
 - v̄ of Eq. 4.1 is computed on the primitives' *own* (placed, time-scaled) trajectories:
   it is the speed the transition should blend, and it then does not depend on the
   transition durations being optimized. J_V (Eq. 4.2) is evaluated on the transition
-  segment of the *composed* trajectory, normalized by max(|v̄|, s̄/20)² (s̄ the mean speed
-  over the same halves: guards loops, whose mean velocity can vanish).
+  segment of the *composed* trajectory, normalized by max(|v̄|, s̄/20, |Δx|/τ₀)² (s̄ the
+  mean speed over the same halves: guards loops, whose mean velocity can vanish; τ₀ the
+  Eq. 4.3 duration: guards holds, primitives that do not move). A transition with
+  nothing moving around it (two holds at one point) keeps its Eq. 4.3 duration.
 - Eq. 4.3 uses the velocities of the primitives' own trajectories at the two ends of the
   transition. When their mean is below s̄/10 (ends at rest: Eq. 4.3 would divide by ~0),
   the mean speed s̄ replaces it. Every transition lasts at least the shorter of the two
@@ -328,8 +330,16 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
                     approx[k - 1] for k in range(1, count)], dtype=float)
     vbar = np.array(vbar).reshape(-1, 3)
     sbar = np.array(sbar)
-    norm2 = np.maximum(np.linalg.norm(vbar, axis=1) if count > 1 else np.zeros(0),
-                       VBAR_FLOOR * sbar) ** 2
+    # Normalizer of J_V: |v̄|, at least s̄/20, at least the transition's own mean speed
+    # at its Eq. 4.3 duration. Zero only when nothing moves around the transition (two
+    # holds at one point): J_V is then undefined, and the transition keeps Eq. 4.3.
+    norm = np.maximum.reduce([np.linalg.norm(vbar, axis=1) if count > 1 else np.zeros(0),
+                              VBAR_FLOOR * sbar, np.array(dist) / np.array(approx)])
+    still = norm <= 0
+    for k in np.flatnonzero(still):
+        if modes[k] == "optimized":
+            modes[k] = "approximated"
+    norm2 = np.where(still, 1.0, norm) ** 2
     alphas = np.array(alphas)
     # Global via points.
     points = np.vstack([p.points for p in placed])
@@ -381,7 +391,10 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     else:
         fac = Factored(h, points, show_start, show_end)
         trajectory = trajectory_from_states(times, fac.z, "banded")
-    if method == "mjto":
+    if method == "mjto" and np.all(points == points[0]) and np.all(
+            np.concatenate([*show_start, *show_end]) == 0):
+        info = {**info, "mjto": "skipped: nothing moves, every timing is optimal"}
+    elif method == "mjto":
         t_mjto = time.perf_counter()
         trajectory = mjto(points, times[-1], start=show_start, end=show_end, times=times,
                           method=mjto_method, starts="given")

@@ -256,3 +256,20 @@ def test_entry_and_exit_off_the_via_points_are_joined_at_the_mean_speed(rng):
     np.testing.assert_allclose(h[1:6], 2.0 * np.diff(base.times), rtol=1e-12)
     assert not c.contact[0] and not c.contact[6] and c.contact[1:6].all()
     assert c.segment_kind[7] == "transition" and list(c.segment_kind[:7]) == ["primitive"] * 7
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_holds_compose(method):
+    # A primitive that does not move (a pause) has no speed for Eq. 4.1–4.3.
+    from planner.primitives import Primitive
+
+    hold = Primitive(name="hold", times=[0.0, 1.0], points=np.zeros((2, 3)))
+    still = compose([Item(primitive=hold), Item(primitive=hold)], method=method)
+    assert still.jerk_cost == 0.0
+    assert still.transition_durations[0] == pytest.approx(1.0)  # the floor
+    moved = compose([Item(primitive=hold), Item(primitive=hold, placement=Placement(
+        translation=[0.1, 0, 0]))], method=method)
+    assert np.isfinite(moved.jerk_cost) and moved.jerk_cost > 0
+    assert all(np.isfinite(t.jv) for t in moved.transitions)
+    if method != "mjto":
+        assert still.transitions[0].mode != "optimized"

@@ -133,8 +133,9 @@ def test_gradient_through_compose_matches_finite_differences(rng):
     n = c.via_points.shape[0]
     seg = np.flatnonzero(c.segment_kind == "transition")
     vbar = np.array([t.mean_velocity for t in c.transitions])
-    norm2 = np.maximum(np.linalg.norm(vbar, axis=1), 0.05 * np.array(
-        [t.mean_speed for t in c.transitions])) ** 2
+    norm2 = np.max([np.linalg.norm(vbar, axis=1),
+                    [0.05 * t.mean_speed for t in c.transitions],
+                    [t.distance / t.approximated for t in c.transitions]], axis=0) ** 2
     zero = (np.zeros(3), np.zeros(3))
     fac = Factored(np.diff(c.via_times), c.via_points, zero, zero)
     phi, _, grad = transition_criterion(fac, seg, vbar, norm2, alphas)
