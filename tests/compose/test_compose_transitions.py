@@ -262,3 +262,16 @@ def test_optimum_agrees_with_a_derivative_free_solver(rng):
                    options={"xatol": 1e-9, "fatol": 1e-14, "maxiter": 4000})
     np.testing.assert_allclose(c.transition_durations, np.exp(res.x), rtol=1e-5)
     assert c.info["criterion"] <= res.fun * (1 + 1e-12)
+
+
+def test_durations_stay_within_the_range_of_their_start(rng):
+    # With almost all weight on the duration the optimum runs to the lower bound.
+    from planner.compose.compose import OPTIMIZED_RANGE
+
+    items = show(rng, 3)
+    quick = [items[0]] + [Item(primitive=it.primitive, placement=it.placement,
+                               transition=Transition(alpha=1e-7)) for it in items[1:]]
+    c = compose(quick, method="optimized")
+    approx = np.array([t.approximated for t in c.transitions])
+    assert c.info["success"] and c.info["at_bound"] == [0, 1]
+    np.testing.assert_allclose(c.transition_durations, approx / OPTIMIZED_RANGE, rtol=1e-12)
