@@ -3,9 +3,13 @@ assembled into one minimum-jerk problem. Pure numerics: no file I/O.
 
 Public API:
     Placement, Transition, Item, Variability     what a show composes (`items`)
-    compose(items, *, method, start, end, variability, seed) -> Composition
+    compose(items, *, method, start, end, variability, seed, mjto_method) -> Composition
     Composition, TransitionInfo                  the result and per-transition diagnostics
-    expand_text(text, letters, *, height, spacing, origin, rotation) -> list[Item]
+    expand_text(text, letters, *, height, spacing, space, origin, rotation, transition)
+        -> list[Item]                            letters on a baseline (writing plane)
+
+The semantics (end conditions, v̄ of Eq. 4.1, the Eq. 4.3 fallbacks, the methods) are in
+`planner.compose.compose`'s module docstring.
 """
 
 from planner.compose.compose import METHODS, Composition, TransitionInfo, compose
