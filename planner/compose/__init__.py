@@ -1,2 +1,38 @@
 """Sequential composition (Ch. 4 of the seed): placed primitives joined by transitions,
-assembled into one minimum-jerk problem. Pure numerics: no file I/O."""
+assembled into one minimum-jerk problem. Pure numerics: no file I/O.
+
+Public API:
+    Placement, Transition, Item, Variability     what a show composes (`items`)
+    compose(items, *, method, start, end, variability, seed, mjto_method) -> Composition
+    Composition, TransitionInfo                  the result and per-transition diagnostics
+    expand_text(text, letters, *, height, spacing, space, origin, rotation, transition)
+        -> list[Item]                            letters on a baseline (writing plane)
+
+The semantics (end conditions, v̄ of Eq. 4.1, the Eq. 4.3 fallbacks, the methods) are in
+`planner.compose.compose`'s module docstring.
+"""
+
+from planner.compose.compose import METHODS, Composition, TransitionInfo, compose
+from planner.compose.items import (
+    DEFAULT_ALPHA,
+    TRANSITION_MODES,
+    Item,
+    Placement,
+    Transition,
+    Variability,
+)
+from planner.compose.text import expand_text
+
+__all__ = [
+    "DEFAULT_ALPHA",
+    "METHODS",
+    "TRANSITION_MODES",
+    "Composition",
+    "Item",
+    "Placement",
+    "Transition",
+    "TransitionInfo",
+    "Variability",
+    "compose",
+    "expand_text",
+]

@@ -1,0 +1,531 @@
+"""Sequential composition (Ch. 4 of the seed): placed primitives joined by transitions,
+solved as *one* minimum-jerk problem through all via points (§4.2).
+
+Semantics (the choices the seed leaves open):
+
+- Via points of an item: its primitive's via points, placed (`Placement`); when the
+  primitive's ``entry`` (``exit``) differs from its first (last) via point it is added
+  before (after) them, joined in the primitive's mean speed (path length / duration).
+  A transition is one segment from the last via point of an item to the first of the next.
+- Durations: inside an item its stored via durations times ``placement.time_scale``
+  (never re-optimized except by ``"mjto"``); transitions per `Transition`.
+- End conditions: the show starts with ``start`` and ends with ``end``; ``None`` takes the
+  first / last primitive's own (placed) condition — rest for primitives stored at rest.
+  Interior primitives' own end conditions are dropped: they join through the transitions
+  and the composed MJTF chooses the states there (§4.2).
+- v̄ of Eq. 4.1 is computed on the primitives' *own* (placed, time-scaled) trajectories:
+  it is the speed the transition should blend, and it then does not depend on the
+  transition durations being optimized. J_V (Eq. 4.2) is evaluated on the transition
+  segment of the *composed* trajectory, normalized by max(|v̄|, s̄/20, |Δx|/τ₀)² (s̄ the
+  mean speed over the same halves: guards loops, whose mean velocity can vanish; τ₀ the
+  Eq. 4.3 duration: guards holds, primitives that do not move). A transition with
+  nothing moving around it (two holds at one point) keeps its Eq. 4.3 duration.
+- Eq. 4.3 uses the velocities of the primitives' own trajectories at the two ends of the
+  transition. When their mean is below s̄/10 (ends at rest: Eq. 4.3 would divide by ~0),
+  the mean speed s̄ replaces it. Every transition lasts at least the shorter of the two
+  neighbours' mean segment durations (coincident exit and entry points would otherwise
+  give 0 s).
+
+Methods (§4.4, Fig. 4.8–4.13): ``"assembly"`` (the primitives' own trajectories, placed,
+joined by point-to-point transitions with their neighbours' end states; non-fixed
+transition durations by Eq. 4.3), ``"approximated"`` (one MJTF, Eq. 4.3 durations),
+``"optimized"`` (one MJTF, Eq. 4.1–4.2 durations solved for together by Newton's method
+on log durations with the exact adjoint gradient and Hessian) and ``"mjto"`` (every via
+time free, `planner.mj.mjto`, with the total duration of ``"optimized"`` and its times as
+the start). The optimized criterion is Eq. 4.2 summed over every transition, fixed and
+approximated ones included: their J_V depends on the free durations through the states.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from planner.compose._solve import Factored, transition_criterion
+from planner.compose.items import Item, Transition, Variability
+from planner.errors import InputError, SolverError
+from planner.mj import mjtf, mjto, point_to_point
+from planner.mj._validate import boundary
+from planner.mj.fixed_times import trajectory_from_states
+from planner.mj.trajectory import Trajectory
+
+METHODS = ("assembly", "approximated", "optimized", "mjto")
+
+#: Transition durations stay within this factor of their Eq. 4.3 start when optimized.
+OPTIMIZED_RANGE = 100.0
+
+#: Fallback thresholds of Eq. 4.1/4.3 (fractions of the neighbours' mean speed s̄).
+APPROX_SPEED_FLOOR = 0.1
+
+#: Optimized transitions above which BLAS is held at one thread during the solve.
+SINGLE_THREAD_ABOVE = 8
+
+#: Iteration limit of the transition optimization (Newton).
+OPTIMIZE_MAX_ITERATIONS = 100
+VBAR_FLOOR = 0.05
+
+
+@dataclass(frozen=True)
+class TransitionInfo:
+    """Diagnostics of the transition into item ``item``.
+
+    Attributes:
+        item: index of the item the transition leads into (≥ 1).
+        mode: the mode applied (``"fixed"``, ``"approximated"``, ``"optimized"``).
+        duration: the duration used, seconds (for ``"mjto"``: before re-timing).
+        approximated: Eq. 4.3's duration (with the fallbacks of the module doc), seconds.
+        mean_velocity: v̄ of Eq. 4.1, shape (3,), m/s.
+        mean_speed: s̄, the mean speed over the same halves, m/s.
+        jv: J_V of Eq. 4.2 on the composed transition segment, seconds.
+        distance: |x_entry − x_exit|, metres.
+    """
+
+    item: int
+    mode: str
+    duration: float
+    approximated: float
+    mean_velocity: np.ndarray
+    mean_speed: float
+    jv: float
+    distance: float
+
+
+@dataclass(frozen=True, eq=False)
+class Composition:
+    """A composed show (all in the workspace frame W, metres, seconds from 0).
+
+    Attributes:
+        trajectory: the composed `planner.mj.Trajectory`.
+        via_times: (n,) s; via_points: (n, 3) m; via_item: (n,) item index of each point.
+        segment_kind: (n−1,) ``"primitive"`` or ``"transition"``.
+        contact: (n−1,) bool, segment touches the work surface (pen down).
+        item_spans: (t0, t1) of each item, seconds.
+        transition_durations: (K−1,) s.
+        jerk_cost: ½∫‖x⃛‖² dt, m²/s⁵.
+        method: the method used; solve_seconds: wall time of the solve.
+        labels: the items' labels.
+        transitions: per-transition `TransitionInfo`.
+        info: solver diagnostics (dict: iterations, status, criterion, ...).
+    """
+
+    trajectory: Trajectory
+    via_times: np.ndarray
+    via_points: np.ndarray
+    via_item: np.ndarray
+    segment_kind: np.ndarray
+    contact: np.ndarray
+    item_spans: list
+    transition_durations: np.ndarray
+    jerk_cost: float
+    method: str
+    solve_seconds: float
+    labels: tuple = ()
+    transitions: tuple = ()
+    info: dict = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        """Total duration, seconds."""
+        return self.trajectory.duration
+
+    def scaled(self, speed: float) -> Composition:
+        """The same show performed ``speed`` times as fast (§4.5; exact): times divide by
+        ``speed``, derivative r multiplies by speedʳ, the jerk cost by speed⁵."""
+        try:
+            speed = float(speed)
+        except (TypeError, ValueError):
+            raise InputError("not a number", name="speed", value=speed) from None
+        if not np.isfinite(speed) or speed <= 0:
+            raise InputError("must be positive and finite", name="speed", value=speed,
+                             valid="> 0 (2 = twice as fast)")
+        tr = self.trajectory.scaled(self.trajectory.duration / speed)
+        return Composition(
+            trajectory=tr, via_times=self.via_times / speed, via_points=self.via_points,
+            via_item=self.via_item, segment_kind=self.segment_kind, contact=self.contact,
+            item_spans=[(a / speed, b / speed) for a, b in self.item_spans],
+            transition_durations=self.transition_durations / speed,
+            jerk_cost=tr.jerk_cost(), method=self.method,
+            solve_seconds=self.solve_seconds, labels=self.labels,
+            transitions=tuple(replace(
+                t, duration=t.duration / speed, approximated=t.approximated / speed,
+                mean_velocity=t.mean_velocity * speed, mean_speed=t.mean_speed * speed,
+                jv=t.jv / speed) for t in self.transitions),
+            info={**self.info, "speed": self.info.get("speed", 1.0) * speed})
+
+
+# --------------------------------------------------------------------- placing
+@dataclass
+class _Placed:
+    points: np.ndarray      # (n, 3) m, W
+    durations: np.ndarray   # (n-1,) s
+    contact: np.ndarray     # (n-1,) bool
+    start: tuple            # (v, a) in W
+    end: tuple
+    trajectory: Trajectory = None  # the primitive's own placed trajectory
+
+
+def _place(item: Item, index: int, rng, variability: Variability | None) -> _Placed:
+    prim, pl = item.primitive, item.placement
+    pts = np.asarray(prim.points)
+    h = np.diff(prim.times)
+    contact = (np.zeros(h.size, bool) if prim.contact is None
+               else np.asarray(prim.contact, bool))
+    length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    speed = length / prim.duration
+    scale_pts = max(float(np.max(np.abs(pts))), 1e-3)
+
+    def connector(a, b):
+        dist = float(np.linalg.norm(b - a))
+        return dist / speed if speed > 0 else float(np.mean(h))
+
+    if np.linalg.norm(prim.entry - pts[0]) > 1e-9 * scale_pts:
+        h = np.concatenate([[connector(prim.entry, pts[0])], h])
+        pts = np.vstack([prim.entry, pts])
+        contact = np.concatenate([[False], contact])
+    if np.linalg.norm(prim.exit - pts[-1]) > 1e-9 * scale_pts:
+        h = np.concatenate([h, [connector(pts[-1], prim.exit)]])
+        pts = np.vstack([pts, prim.exit])
+        contact = np.concatenate([contact, [False]])
+    placed = pl.points(prim, pts)
+    h = h * pl.time_scale
+    if variability is not None:
+        if variability.points > 0:
+            direction = rng.standard_normal(placed.shape)
+            direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+            radius = variability.points * rng.uniform(size=(placed.shape[0], 1)) ** (1 / 3)
+            placed = placed + radius * direction
+        if variability.times > 0:
+            total = h.sum()
+            h = h * (1.0 + rng.uniform(-variability.times, variability.times, h.size))
+            h *= total / h.sum()
+    start = (pl.vectors(prim.start[0], 1), pl.vectors(prim.start[1], 2))
+    end = (pl.vectors(prim.end[0], 1), pl.vectors(prim.end[1], 2))
+    return _Placed(placed, h, contact, start, end)
+
+
+def _own_trajectory(p: _Placed) -> Trajectory:
+    times = np.concatenate([[0.0], np.cumsum(p.durations)])
+    return mjtf(times, p.points, start=p.start, end=p.end)
+
+
+_GAUSS = np.polynomial.legendre.leggauss(8)
+
+
+def _halves(tr: Trajectory):
+    """Displacements and path lengths over the first and second halves of ``tr``:
+    ((d_first, d_second) (2, 3) m, (l_first, l_second) (2,) m). Path lengths by 8-point
+    Gauss–Legendre on every piece between breaks and the midpoint."""
+    t0, t1 = tr.start_time, tr.end_time
+    mid = 0.5 * (t0 + t1)
+    x = tr.eval(np.array([t0, mid, t1]))
+    nodes, weights = _GAUSS
+    edges = np.unique(np.concatenate([tr.breaks, [mid]]))
+    lo, hi = edges[:-1], edges[1:]
+    t = (0.5 * (hi - lo)[:, None] * (nodes[None, :] + 1) + lo[:, None])
+    w = 0.5 * (hi - lo)[:, None] * weights[None, :]
+    speed = np.linalg.norm(tr.eval(t.ravel(), 1), axis=1).reshape(t.shape)
+    first = lo < mid
+    lengths = np.array([np.sum((w * speed)[first]), np.sum((w * speed)[~first])])
+    return np.diff(x, axis=0), lengths
+
+
+# ------------------------------------------------------------------ validation
+def _check_items(items) -> list[Item]:
+    if isinstance(items, Item):
+        items = [items]
+    if not isinstance(items, Sequence) or isinstance(items, str):
+        raise InputError("must be a list of Item", name="items",
+                         value=type(items).__name__)
+    if len(items) == 0:
+        raise InputError("nothing to compose", name="items", value=0,
+                         valid="at least one Item")
+    for i, it in enumerate(items):
+        if not isinstance(it, Item):
+            raise InputError("must be an Item", name="items", index=i,
+                             value=type(it).__name__)
+    return list(items)
+
+
+# ------------------------------------------------------------------ the solve
+def compose(items, *, method: str = "optimized", start=None, end=None,
+            variability: Variability | None = None, seed=None,
+            mjto_method: str = "banded") -> Composition:
+    """Composes placed primitives into one trajectory (Ch. 4; semantics in the module doc).
+
+    Args:
+        items: the `Item` sequence, in order of performance.
+        method: ``"assembly"``, ``"approximated"``, ``"optimized"`` or ``"mjto"``.
+        start, end: ``None`` (the first / last primitive's own placed condition) or a
+            ``(velocity, acceleration)`` pair (m/s, m/s²) at the show's first / last point.
+        variability: optional `Variability`; ``seed`` (int) makes it reproducible.
+        mjto_method: the `planner.mj.mjto` method of ``"mjto"`` (started from the
+            optimized composition's via times, ``starts="given"``).
+
+    Returns:
+        The `Composition`.
+
+    Raises:
+        InputError: bad items, method, end conditions (named, with the index).
+        SolverError: the transition optimization or MJTO failed.
+    """
+    items = _check_items(items)
+    if method not in METHODS:
+        raise InputError("unknown method", name="method", value=method,
+                         valid=", ".join(METHODS))
+    if variability is not None and not isinstance(variability, Variability):
+        raise InputError("must be a Variability or None", name="variability",
+                         value=type(variability).__name__)
+    began = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    placed = [_place(it, i, rng, variability) for i, it in enumerate(items)]
+    show_start = placed[0].start if start is None else boundary(start, 3, "start")
+    show_end = placed[-1].end if end is None else boundary(end, 3, "end")
+    if method == "assembly":
+        for name, given, own in (("start", start, placed[0].start),
+                                 ("end", end, placed[-1].end)):
+            if given is not None and any(
+                    np.max(np.abs(np.asarray(g) - o)) > 1e-12 for g, o in
+                    zip(boundary(given, 3, name), own, strict=True)):
+                raise InputError("'assembly' keeps the primitives' own end conditions; "
+                                 "this one differs from the primitive's", name=name,
+                                 value=given)
+    count = len(items)
+    for p in placed:
+        p.trajectory = _own_trajectory(p)
+    # Transition modes.
+    modes, alphas, contacts = [], [], []
+    for k in range(1, count):
+        tr = items[k].transition or Transition(
+            mode="optimized" if method in ("optimized", "mjto") else "approximated")
+        mode = tr.mode
+        if mode == "optimized" and method in ("assembly", "approximated"):
+            mode = "approximated"
+        modes.append(mode)
+        alphas.append(tr.alpha)
+        contacts.append(bool(placed[k - 1].contact[-1] and placed[k].contact[0])
+                        if tr.contact is None else bool(tr.contact))
+    # Eq. 4.1 and 4.3 from the primitives' own trajectories.
+    vbar, sbar, approx, dist = [], [], [], []
+    halves = [_halves(p.trajectory) for p in placed] if count > 1 else []
+    for k in range(1, count):
+        p1, p2 = placed[k - 1], placed[k]
+        d1, l1 = halves[k - 1][0][1], halves[k - 1][1][1]
+        d2, l2 = halves[k][0][0], halves[k][1][0]
+        half = 0.5 * (p1.trajectory.duration + p2.trajectory.duration)
+        v = (d1 + d2) / half
+        s = (l1 + l2) / half
+        vbar.append(v)
+        sbar.append(s)
+        gap = float(np.linalg.norm(p2.points[0] - p1.points[-1]))
+        dist.append(gap)
+        ends = 0.5 * float(np.linalg.norm(p1.trajectory.info.velocities[-1]
+                                          + p2.trajectory.info.velocities[0]))
+        speed = ends if ends >= APPROX_SPEED_FLOOR * s else s
+        floor = min(float(np.mean(p1.durations)), float(np.mean(p2.durations)))
+        approx.append(max(gap / speed, floor) if speed > 0 else floor)
+    tau = np.array([items[k].transition.duration if modes[k - 1] == "fixed" else
+                    approx[k - 1] for k in range(1, count)], dtype=float)
+    vbar = np.array(vbar).reshape(-1, 3)
+    sbar = np.array(sbar)
+    # Normalizer of J_V: |v̄|, at least s̄/20, at least the transition's own mean speed
+    # at its Eq. 4.3 duration. Zero only when nothing moves around the transition (two
+    # holds at one point): J_V is then undefined, and the transition keeps Eq. 4.3.
+    norm = np.maximum.reduce([np.linalg.norm(vbar, axis=1) if count > 1 else np.zeros(0),
+                              VBAR_FLOOR * sbar, np.array(dist) / np.array(approx)])
+    still = norm <= 0
+    for k in np.flatnonzero(still):
+        if modes[k] == "optimized":
+            modes[k] = "approximated"
+    norm2 = np.where(still, 1.0, norm) ** 2
+    alphas = np.array(alphas)
+    # Global via points.
+    points = np.vstack([p.points for p in placed])
+    via_item = np.concatenate([np.full(p.points.shape[0], i) for i, p in enumerate(placed)])
+    seg_kind, seg_contact, h_parts, tseg = [], [], [], []
+    offset = 0
+    for i, p in enumerate(placed):
+        if i > 0:
+            seg_kind.append(["transition"])
+            seg_contact.append([contacts[i - 1]])
+            h_parts.append(None)
+            tseg.append(offset - 1)
+        m = p.durations.size
+        seg_kind.append(["primitive"] * m)
+        seg_contact.append(list(p.contact))
+        h_parts.append(p.durations)
+        offset += p.points.shape[0]
+    tseg = np.array(tseg, dtype=int)
+    segment_kind = np.array(sum(seg_kind, []))
+    contact = np.array(sum(seg_contact, []), dtype=bool)
+
+    def durations(t):
+        h = np.empty(points.shape[0] - 1)
+        it = iter(t)
+        pos = 0
+        for part in h_parts:
+            if part is None:
+                h[pos] = next(it)
+                pos += 1
+            else:
+                h[pos:pos + part.size] = part
+                pos += part.size
+        return h
+
+    info: dict = {}
+    free = np.array([m == "optimized" for m in modes], dtype=bool)
+    if method in ("optimized", "mjto") and free.any():
+        # One BLAS thread: the dense calls are small, and threads only add contention
+        # (below a few transitions the limit costs more than it saves).
+        limit = (threadpool_limits(limits=1, user_api="blas")
+                 if free.sum() > SINGLE_THREAD_ABOVE else contextlib.nullcontext())
+        with limit:
+            tau, info = _optimize(tau, free, durations, points, show_start, show_end,
+                                  tseg, vbar, norm2, alphas)
+    h = durations(tau)
+    times = np.concatenate([[0.0], np.cumsum(h)])
+    if method == "assembly":
+        trajectory = _assemble(placed, tau)
+    else:
+        fac = Factored(h, points, show_start, show_end)
+        trajectory = trajectory_from_states(times, fac.z, "banded")
+    if method == "mjto" and np.all(points == points[0]) and np.all(
+            np.concatenate([*show_start, *show_end]) == 0):
+        info = {**info, "mjto": "skipped: nothing moves, every timing is optimal"}
+    elif method == "mjto":
+        t_mjto = time.perf_counter()
+        trajectory = mjto(points, times[-1], start=show_start, end=show_end, times=times,
+                          method=mjto_method, starts="given")
+        info = {**info, "mjto": trajectory.info, "mjto_seconds":
+                time.perf_counter() - t_mjto}
+        times = trajectory.breaks.copy()
+    jv = np.zeros(len(tau))
+    if count > 1 and method != "assembly":
+        fac_final = Factored(np.diff(times), points, show_start, show_end)
+        _, jv, _ = transition_criterion(fac_final, tseg, vbar, norm2, alphas,
+                                        gradient=False)
+    starts = np.concatenate([[0], np.cumsum([p.points.shape[0] for p in placed])])
+    spans = [(float(times[starts[i]]), float(times[starts[i + 1] - 1]))
+             for i in range(count)]
+    tdur = np.array([times[s + 1] - times[s] for s in tseg])
+    transitions = tuple(
+        TransitionInfo(item=k, mode=modes[k - 1], duration=float(tau[k - 1]),
+                       approximated=float(approx[k - 1]), mean_velocity=vbar[k - 1],
+                       mean_speed=float(sbar[k - 1]), jv=float(jv[k - 1]),
+                       distance=float(dist[k - 1]))
+        for k in range(1, count))
+    elapsed = time.perf_counter() - began
+    return Composition(
+        trajectory=trajectory, via_times=times, via_points=points, via_item=via_item,
+        segment_kind=segment_kind, contact=contact, item_spans=spans,
+        transition_durations=tdur, jerk_cost=trajectory.jerk_cost(), method=method,
+        solve_seconds=elapsed, labels=tuple(it.label for it in items),
+        transitions=transitions, info=info)
+
+
+def _assemble(placed: list[_Placed], tau: np.ndarray) -> Trajectory:
+    """Pure assembly: own trajectories joined by point-to-point transitions."""
+    parts = []
+    t = 0.0
+    for i, p in enumerate(placed):
+        own = p.trajectory
+        if i > 0:
+            prev = placed[i - 1].trajectory
+            bridge = point_to_point(
+                prev.info.positions[-1], own.info.positions[0], tau[i - 1],
+                start=(prev.info.velocities[-1], prev.info.accelerations[-1]),
+                end=(own.info.velocities[0], own.info.accelerations[0]))
+            parts.append(bridge.shifted(t))
+            t += bridge.duration
+        parts.append(own.shifted(t))
+        t += own.duration
+    breaks = np.concatenate([parts[0].breaks] + [q.breaks[1:] for q in parts[1:]])
+    coeffs = np.concatenate([q.coefficients for q in parts])
+    return Trajectory(breaks, coeffs)
+
+
+def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas):
+    """Eq. 4.2 summed over the transitions, minimized over the log durations u = log τ of
+    the ``free`` ones together: Newton's method with the exact Hessian (`_solve._hessian`),
+    Levenberg–Marquardt damping when it is not positive definite or a step fails, steps
+    capped at 2 in log duration (×7.4), and u kept within ±log(OPTIMIZED_RANGE) of its
+    Eq. 4.3 start (variables at a bound with the gradient pushing outwards are held)."""
+    tau = tau0.copy()
+    u = np.log(tau0[free])
+    lo, hi = u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)
+    evaluations = 0
+
+    def fun(u):
+        """Φ, its gradient in u, and a function giving its Hessian in u (computed only
+        for the points a Newton step is taken from)."""
+        nonlocal evaluations
+        evaluations += 1
+        tau[free] = np.exp(u)
+        fac = Factored(durations(tau), points, start, end)
+        phi, _, grad, hess_tau = transition_criterion(fac, tseg, vbar, norm2, alphas,
+                                                      hessian="lazy")
+        tf = tau[free].copy()
+        g = (grad * tau)[free]
+
+        cache = []
+
+        def hess():
+            if not cache:
+                cache.append(hess_tau()[np.ix_(free, free)] * np.outer(tf, tf) + np.diag(g))
+            return cache[0]
+
+        return phi, g, hess
+
+    phi, g, hess = fun(u)
+    phi0 = phi
+    damping = 0.0
+    status, success, it = "iteration limit", False, 0
+    # Φ is a sum of durations in seconds: converged when the projected gradient of every
+    # log duration is below 1e-10 Φ, or Newton's predicted decrease below 1e-15 Φ.
+    while it < OPTIMIZE_MAX_ITERATIONS:
+        it += 1
+        held = ((u <= lo) & (g > 0)) | ((u >= hi) & (g < 0))
+        act = ~held
+        ga = g[act]
+        if ga.size == 0 or np.max(np.abs(ga)) <= 1e-10 * phi:
+            status, success = "gradient below tolerance", True
+            break
+        ha = hess()[np.ix_(act, act)]
+        scale = float(np.mean(np.abs(np.diag(ha)))) or 1.0
+        while True:
+            try:
+                chol = np.linalg.cholesky(ha + damping * scale * np.eye(ga.size))
+                break
+            except np.linalg.LinAlgError:
+                damping = max(4 * damping, 1e-8)
+        step_a = -np.linalg.solve(chol.T, np.linalg.solve(chol, ga))
+        decrease = -0.5 * float(ga @ step_a)
+        if decrease <= 1e-15 * phi:
+            status, success = "predicted decrease below tolerance", True
+            break
+        step_a *= min(1.0, 2.0 / np.max(np.abs(step_a)))
+        step = np.zeros_like(u)
+        step[act] = step_a
+        u_new = np.clip(u + step, lo, hi)
+        phi_new, g_new, hess_new = fun(u_new)
+        if phi_new < phi or (phi_new <= phi and np.max(np.abs(g_new)) < np.max(np.abs(g))):
+            u, phi, g, hess = u_new, phi_new, g_new, hess_new
+            damping = damping / 4 if damping > 1e-8 else 0.0
+        else:
+            damping = max(4 * damping, 1e-4)
+            if damping > 1e12:
+                status, success = "no step decreases the criterion", True
+                break
+    tau[free] = np.exp(u)
+    at_bound = np.flatnonzero((u <= lo) | (u >= hi)).tolist()
+    info = {"iterations": it, "evaluations": evaluations, "status": status,
+            "success": success, "criterion": float(phi), "initial_criterion": float(phi0),
+            "gradient": g.copy(), "at_bound": at_bound}
+    if not success:
+        raise SolverError(f"the transition optimization did not converge in {it} "
+                          f"iterations (Φ {phi0:.6g} → {phi:.6g} s)", result=info)
+    return tau, info
