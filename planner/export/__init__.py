@@ -1,4 +1,40 @@
 """Export to controllers: joint trajectory → decimated, unit-explicit instruction list →
 pure formatters (FANUC TP ``.ls``, ABB RAPID ``.mod``, XML of Fig. 7.10, joints CSV) → one
-atomic writer (Ch. 6–7 of the seed). Degrees, millimetres and controller units appear
-only here."""
+atomic writer (Ch. 6–7 of the seed). Degrees, milliseconds and controller conventions
+appear only here.
+
+    >>> from planner.export import export_plan
+    >>> export_plan(joint_trajectory, "build/", name="HEY")     # gate, decimate, write
+
+Modules: `conventions` (controller joints), `instructions` (decimation, ms timing),
+`tp`, `rapid`, `files` (XML, CSV), `gate` (limit gate, slow-down fit), `writer`,
+`readback` (parsers for round trips), `pipeline` (`export_plan`).
+"""
+
+from planner.export.conventions import from_controller, to_controller
+from planner.export.files import format_joints_csv, format_xml
+from planner.export.gate import SlowDown, check_exportable, fit_limits, violation_lines
+from planner.export.instructions import InstructionList, instructions, straight_deviation
+from planner.export.pipeline import Export, export_plan
+from planner.export.rapid import format_rapid
+from planner.export.tp import format_tp
+from planner.export.writer import write_outputs
+
+__all__ = [
+    "Export",
+    "InstructionList",
+    "SlowDown",
+    "check_exportable",
+    "export_plan",
+    "fit_limits",
+    "format_joints_csv",
+    "format_rapid",
+    "format_tp",
+    "format_xml",
+    "from_controller",
+    "instructions",
+    "straight_deviation",
+    "to_controller",
+    "violation_lines",
+    "write_outputs",
+]

@@ -1,0 +1,72 @@
+"""The joint trajectory as data files: the XML of the seed's Fig. 7.10 and ``joints.csv``.
+
+* XML (§7.3.3, Fig. 7.10)::
+
+      <?xml version='1.0' encoding='UTF-8'?>
+      <trajectory>
+        <data dt="0.001000" tf="1.200000"/>
+        <point t="0.000000" q1="19.0000" q2="23.4000" ... q6="22.7000"/>
+        ...
+      </trajectory>
+
+  ``dt`` and ``tf`` in s (``dt`` the median step, ``tf`` the duration), ``t`` in s from the
+  first point (6 decimals), joints in degrees (4 decimals), the model's convention (for the
+  ABB, the IRC5's values; for the FANUC, J3 is the serial q3, not the controller's).
+* CSV: a ``#`` line with the units, then ``t,q1,…,q6``: s (6 decimals) and rad (9 decimals),
+  model convention.
+
+Both take every sample given (the seed kept 1 ms in the XML and decimated on the robot).
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from planner import _checks
+from planner.errors import InputError
+
+
+def _samples(times, q):
+    t = _checks.float_array(times, "times")
+    q = _checks.float_array(q, "q")
+    if t.ndim != 1 or t.size < 1 or q.shape != (t.size, 6):
+        raise InputError(f"need times (N,) and q (N, 6), got {t.shape} and {q.shape}",
+                         name="q")
+    _checks.finite(t, "times")
+    _checks.finite(q, "q")
+    if (np.diff(t) <= 0).any():
+        raise InputError("times must increase strictly", name="times",
+                         index=int(np.argmax(np.diff(t) <= 0)) + 1)
+    return t, q
+
+
+def format_xml(times, q) -> bytes:
+    """The XML trajectory file of Fig. 7.10 (times (N,) s, q (N, 6) rad → degrees)."""
+    from lxml import etree
+
+    t, q = _samples(times, q)
+    rel = t - t[0]
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    root = etree.Element("trajectory")
+    etree.SubElement(root, "data", dt=f"{dt:.6f}", tf=f"{rel[-1]:.6f}")
+    deg = np.degrees(q)
+    tt = [f"{v:.6f}" for v in rel]
+    qs = [[f"{v:.4f}" for v in col] for col in deg.T]
+    for i in range(t.size):
+        etree.SubElement(root, "point", t=tt[i], q1=qs[0][i], q2=qs[1][i], q3=qs[2][i],
+                         q4=qs[3][i], q5=qs[4][i], q6=qs[5][i])
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def format_joints_csv(times, q, *, robot_name: str | None = None) -> str:
+    """``joints.csv``: times (N,) s and model joints q (N, 6) rad, one row per sample."""
+    t, q = _samples(times, q)
+    who = f" of {robot_name}" if robot_name else ""
+    buf = io.StringIO()
+    buf.write(f"# t: s from the start; q1..q6: rad, model convention{who}\n")
+    buf.write("t,q1,q2,q3,q4,q5,q6\n")
+    data = np.column_stack([t - t[0], q])
+    np.savetxt(buf, data, fmt=["%.6f"] + ["%.9f"] * 6, delimiter=",")
+    return buf.getvalue().replace("-0.000000000", "0.000000000")

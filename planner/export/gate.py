@@ -1,0 +1,166 @@
+"""The limit gate of the export: no program is formatted past a limit.
+
+`check_exportable` refuses a joint trajectory that exceeds a checked limit (its
+`LimitReport`) or holds a NaN. `fit_limits` finds the smallest uniform slow-down that makes
+the rates fit: time scaling by a factor s (§4.5: t → s·t) leaves the path unchanged and
+divides joint speeds by s and accelerations by s², but torques τ = M(q)q̈ + C(q, q̇)q̇ −
+τ_g(q) keep their gravity part, so they are not a simple power of s: every candidate is
+re-mapped and re-checked. Position limits cannot be fixed by time scaling (the path is the
+same at every speed): they are refused at once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.errors import InputError, LimitError
+
+_DEG = {"position": ("deg", np.degrees), "velocity": ("deg/s", np.degrees),
+        "acceleration": ("deg/s²", np.degrees), "torque": ("N·m", lambda v: v)}
+
+#: Power of 1/s by which each rate kind scales under time scaling by s.
+_POWER = {"velocity": 1.0, "acceleration": 2.0, "torque": 2.0}
+
+
+def violation_lines(report) -> list[str]:
+    """One line per violation of a `LimitReport`: time, joint, kind, value, limit."""
+    out = []
+    for v in report.violations:
+        unit, conv = _DEG[v.kind]
+        out.append(f"t={v.t_peak:.4f} s (from {v.t_start:.4f} to {v.t_end:.4f} s) "
+                   f"J{v.joint} ({v.joint_name}) {v.kind} {v.bound}: "
+                   f"value {conv(v.value):.6g} {unit}, limit {conv(v.limit):.6g} {unit}")
+    return out
+
+
+def check_exportable(joint_trajectory) -> None:
+    """Raise unless ``joint_trajectory`` (a `planner.robots.mapping.JointTrajectory`) may be
+    exported: every value finite and no checked limit exceeded.
+
+    Raises:
+        InputError: a NaN or infinity in times, q, q̇, q̈ or τ (names the array and index).
+        LimitError: one line per violation (time, joint, value, limit); ``time`` and
+            ``joint`` of the earliest.
+    """
+    jt = joint_trajectory
+    for name in ("times", "q", "qd", "qdd", "tau"):
+        arr = np.asarray(getattr(jt, name), dtype=float)
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            index = np.unravel_index(int(np.argmax(bad)), arr.shape)
+            raise InputError("must be finite; nothing exported", name=name,
+                             index=tuple(int(i) for i in index) if len(index) > 1
+                             else int(index[0]), value=float(arr[index]))
+    report = jt.report
+    if not report.ok:
+        first = report.first()
+        lines = violation_lines(report)
+        raise LimitError(f"{len(lines)} limit violation(s); nothing exported:\n  "
+                         + "\n  ".join(lines), time=first.t_start, joint=first.joint)
+
+
+@dataclass(frozen=True, eq=False)
+class SlowDown:
+    """The result of `fit_limits`.
+
+    Attributes:
+        factor: the uniform slow-down s ≥ 1 (durations × s; 1 when nothing was exceeded).
+        joint_trajectory: the re-mapped trajectory at that factor (passes the gate).
+        before: the `LimitReport` at s = 1.
+        evaluations: every (s, fits, worst scaled ratio) tried, in order.
+        rtol: the factor is within this relative distance of the smallest one that fits
+            (among the factors tried, on the mapping's sampling).
+    """
+
+    factor: float
+    joint_trajectory: object
+    before: object
+    evaluations: tuple[tuple[float, bool, float], ...]
+    rtol: float
+
+    def summary(self) -> str:
+        if self.factor == 1.0:
+            return "within every checked limit: no slow-down needed"
+        return (f"slowed down {self.factor:.4g}× (durations × {self.factor:.4g}, "
+                f"+{100 * (self.factor - 1):.1f} %) to fit {len(self.before.violations)} "
+                f"violation(s); {len(self.evaluations)} mappings")
+
+
+def fit_limits(remap: Callable[[float], object], *, max_factor: float = 20.0,
+               rtol: float = 1e-3) -> SlowDown:
+    """The smallest uniform slow-down factor s that brings every checked rate within limits.
+
+    Args:
+        remap: s ↦ `JointTrajectory` of the plan slowed down by s (s = 2: twice as slow),
+            e.g. ``lambda s: map_trajectory(robot, position.scaled(s * T), orientation_s,
+            dt=dt)``; it owns the show, the orientation and the limits to check.
+        max_factor: give up beyond this slow-down.
+        rtol: relative precision of the factor.
+
+    Raises:
+        LimitError: position limits are exceeded (time scaling cannot fix them), or the
+            limits are still exceeded at ``max_factor`` (e.g. gravity torques alone).
+        InputError: bad ``max_factor`` or ``rtol``.
+    """
+    if not (np.isfinite(max_factor) and max_factor > 1):
+        raise InputError("must be > 1", name="max_factor", value=max_factor)
+    if not (np.isfinite(rtol) and 0 < rtol < 1):
+        raise InputError("must be in (0, 1)", name="rtol", value=rtol)
+    evaluations = []
+
+    def attempt(s):
+        jt = remap(float(s))
+        report = jt.report
+        worst = _worst(report)
+        evaluations.append((float(s), report.ok, worst))
+        return jt, report, worst
+
+    jt, before, worst = attempt(1.0)
+    if before.ok:
+        check_exportable(jt)
+        return SlowDown(1.0, jt, before, tuple(evaluations), rtol)
+    position = [v for v in before.violations if v.kind == "position"]
+    if position:
+        first = min(position, key=lambda v: v.t_start)
+        sub = type(before)(violations=tuple(position), checked={}, unchecked={},
+                           peak_ratio={})
+        raise LimitError("position limits cannot be fixed by time scaling (the path is the "
+                         "same at every speed); change the path:\n  "
+                         + "\n  ".join(violation_lines(sub)),
+                         time=first.t_start, joint=first.joint)
+    lo, hi, hi_jt = 1.0, None, None
+    s = min(max(worst, 1.0 + rtol), max_factor)
+    while hi is None:
+        jt_s, report, worst_s = attempt(s)
+        if report.ok:
+            hi, hi_jt = s, jt_s
+            break
+        lo = s
+        if s >= max_factor:
+            lines = violation_lines(report)
+            raise LimitError(f"still {len(lines)} violation(s) slowed down {max_factor:g}× "
+                             "(torques held by gravity do not scale): \n  "
+                             + "\n  ".join(lines), time=report.first().t_start,
+                             joint=report.first().joint)
+        s = min(s * max(worst_s, 1.0 + rtol) * (1 + rtol), max_factor)
+    while hi / lo - 1 > rtol:
+        mid = np.sqrt(lo * hi)
+        jt_m, report, _ = attempt(mid)
+        if report.ok:
+            hi, hi_jt = mid, jt_m
+        else:
+            lo = mid
+    check_exportable(hi_jt)
+    return SlowDown(float(hi), hi_jt, before, tuple(evaluations), rtol)
+
+
+def _worst(report) -> float:
+    """The slow-down that the worst rate ratio alone would need: max over kinds of
+    (peak |value|/limit)^(1/power) (exact for speeds and accelerations)."""
+    worst = 1.0
+    for kind, ratios in report.peak_ratio.items():
+        worst = max(worst, float(np.max(ratios)) ** (1.0 / _POWER[kind]))
+    return worst

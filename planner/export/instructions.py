@@ -1,0 +1,301 @@
+"""The instruction list: a sampled joint trajectory decimated into controller moves.
+
+A controller takes points, not a trajectory (Ch. 6): each move is a joint target, the
+time to reach it and a termination zone (FANUC ``CNT0``…``CNT100``/``FINE``, ABB
+``zonedata``). Points closer than about 0.01 s are not followed (§7.3.3: the IRC5's
+resolution; the seed skipped every point within 0.01 s of the last kept one), so the
+samples are decimated to at least ``min_step`` between kept points.
+
+Timing is in integer milliseconds on a cumulative grid: kept point k is at
+round(1000·(t_k − t_0)) ms and each move lasts the difference of consecutive grid times, so
+the rounding is carried and the move durations sum exactly to round(1000·T) ms (T the plan's
+duration); no kept point is more than 0.5 ms off its planned time.
+
+Joint targets are in controller units and convention (degrees; FANUC J3 = q3 − q2, see
+`planner.export.conventions`). The deviation of straight joint interpolation between kept
+points from the dropped samples is measured (controller degrees): it tells how much the
+decimation alone changes the path, before the controller's own blending.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner import _checks
+from planner.errors import InputError
+from planner.export.conventions import controller, to_controller
+
+#: Default least time between kept points, s (§7.3.3).
+MIN_STEP = 0.01
+
+#: Zones RAPID predefines (zonedata, mm); others must be declared by the module.
+RAPID_ZONES = ("fine", "z0", "z1", "z5", "z10", "z15", "z20", "z30", "z40", "z50", "z60",
+               "z80", "z100", "z150", "z200")
+
+#: Default zone of the timed moves: CNT100 on FANUC (timing kept best, Fig. 6.5), z50 on
+#: ABB (the seed's MoveAbsJ of Fig. 7.14).
+DEFAULT_ZONE = {"fanuc": "CNT100", "abb": "z50"}
+FINE = {"fanuc": "FINE", "abb": "fine"}
+
+_CNT = re.compile(r"CNT(\d{1,3})")
+_RAPID_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
+
+
+@dataclass(frozen=True, eq=False)
+class InstructionList:
+    """Moves for one controller, immutable (arrays are read-only).
+
+    Move 0 is the approach to the start point (no plan duration; terminated ``FINE``/
+    ``fine``); move k ≥ 1 goes from point k−1 to point k in ``durations_ms[k]`` ms.
+
+    Attributes:
+        robot_name: the planner's model name; ``controller``: its controller (``"R-30iA"``,
+            ``"IRC5"``); ``kind``: ``"fanuc"`` or ``"abb"``.
+        times: plan time of each kept point, (M,), s (the samples' own times).
+        time_ms: the same on the integer grid, (M,), ms from the first point.
+        durations_ms: (M,) int, ms; ``durations_ms[0] = 0``; ``durations_ms[1:].sum()``
+            equals ``duration_ms``.
+        joints: joint targets, (M, 6), degrees, controller convention.
+        zones: termination per move, (M,) strings (controller syntax).
+        custom_zones: zonedata the RAPID module must declare, ((name, mm), …).
+        indices: index of each kept point among the input samples, (M,).
+        duration_ms: round(1000·T), ms.
+        min_step: the least step asked for, s.
+        deviation: max |straight joint interpolation − samples| per joint, (6,), degrees.
+    """
+
+    robot_name: str
+    controller: str
+    kind: str
+    times: np.ndarray
+    time_ms: np.ndarray
+    durations_ms: np.ndarray
+    joints: np.ndarray
+    zones: tuple[str, ...]
+    custom_zones: tuple[tuple[str, float], ...]
+    indices: np.ndarray
+    duration_ms: int
+    min_step: float
+    deviation: np.ndarray
+
+    UNIT = "deg"
+
+    def __len__(self) -> int:
+        return int(self.joints.shape[0])
+
+    @property
+    def max_deviation(self) -> float:
+        """Largest joint deviation of straight interpolation, degrees."""
+        return float(self.deviation.max())
+
+    def summary(self) -> str:
+        steps = self.durations_ms[1:]
+        return (f"{len(self)} points for the {self.controller} ({self.robot_name}) over "
+                f"{self.duration_ms} ms: steps {steps.min()}…{steps.max()} ms, zone "
+                f"{self.zones[1] if len(self) > 1 else self.zones[0]}, straight-"
+                f"interpolation deviation ≤ {self.max_deviation:.3g} deg")
+
+
+def instructions(times, q, *, robot_name: str, min_step: float = MIN_STEP,
+                 zone: str | None = None, end_zone: str | None = None,
+                 method: str = "uniform", tolerance: float | None = None,
+                 max_step: float | None = None, custom_zones=None) -> InstructionList:
+    """Decimate a sampled joint trajectory into an `InstructionList`.
+
+    Args:
+        times: (N,) s, strictly increasing.
+        q: (N, 6) model joints, rad.
+        robot_name: ``"fanuc_lrmate200ic"`` or ``"abb_irb120"`` (sets the convention).
+        min_step: least time between kept points, s (≥ 0.001; default 0.01, §7.3.3).
+        zone: termination of the timed moves (default ``"CNT100"`` / ``"z50"``).
+        end_zone: termination of the last move (default ``"FINE"`` / ``"fine"``: the
+            program ends on the last point).
+        method: ``"uniform"``: the first sample at least ``min_step`` after the last kept
+            one; ``"error"``: the furthest sample (within ``max_step``) whose straight
+            interpolation from the last kept point stays within ``tolerance`` degrees of
+            every sample in between (never closer than ``min_step``).
+        tolerance: ``"error"`` only, degrees (controller units), > 0.
+        max_step: ``"error"`` only, s (default 0.5 s).
+        custom_zones: ABB only: {name: radius mm} zonedata the module declares.
+
+    The last sample is always kept; if it falls within ``min_step`` of the previous kept
+    point, that point is dropped instead (the last step is then < 2·min_step, or
+    < max_step + min_step).
+
+    Raises:
+        InputError: NaN or non-increasing times, wrong shapes, a plan shorter than
+            ``min_step``, an unknown robot, method or zone.
+    """
+    ctl = controller(robot_name)
+    t = _checks.float_array(times, "times")
+    q = _checks.float_array(q, "q")
+    if t.ndim != 1 or t.size < 2:
+        raise InputError("must be a 1-D array of at least 2 times", name="times",
+                         value=t.shape)
+    if q.shape != (t.size, 6):
+        raise InputError(f"must have shape ({t.size}, 6) (one row of 6 joints per time)",
+                         name="q", value=q.shape)
+    _checks.finite(t, "times")
+    _checks.finite(q, "q")
+    steps = np.diff(t)
+    if (steps <= 0).any():
+        i = int(np.argmax(steps <= 0)) + 1
+        raise InputError("times must increase strictly", name="times", index=i,
+                         value=float(t[i]))
+    min_step = _positive(min_step, "min_step", 1e-3)
+    if t[-1] - t[0] < min_step:
+        raise InputError("the plan is shorter than min_step", name="times",
+                         value=float(t[-1] - t[0]), valid=f">= {min_step:g} s")
+    custom = _custom_zones(ctl.kind, custom_zones)
+    zone = _zone(ctl.kind, DEFAULT_ZONE[ctl.kind] if zone is None else zone, "zone", custom)
+    end_zone = _zone(ctl.kind, FINE[ctl.kind] if end_zone is None else end_zone, "end_zone",
+                     custom)
+    joints = to_controller(robot_name, q)
+    ms = np.rint((t - t[0]) * 1000.0).astype(np.int64)
+    min_ms = int(np.ceil(min_step * 1000.0 - 1e-6))
+    if method == "uniform":
+        kept = _uniform(ms, min_ms)
+    elif method == "error":
+        tol = _positive(tolerance, "tolerance", 0.0)
+        max_ms = int(np.floor(_positive(0.5 if max_step is None else max_step,
+                                        "max_step", min_step) * 1000.0 + 1e-6))
+        kept = _error_driven(t, ms, joints, min_ms, max_ms, tol)
+    else:
+        raise InputError("unknown decimation method", name="method", value=method,
+                         valid="'uniform' or 'error'")
+    kept = _close(kept, ms, min_ms)
+    deviation = straight_deviation(t, joints, kept)
+    M = kept.size
+    durations = np.zeros(M, dtype=np.int64)
+    durations[1:] = np.diff(ms[kept])
+    zones = (FINE[ctl.kind],) + (zone,) * (M - 2) + (end_zone,)
+    out = InstructionList(robot_name=robot_name, controller=ctl.name, kind=ctl.kind,
+                          times=t[kept].copy(), time_ms=ms[kept].copy(),
+                          durations_ms=durations, joints=joints[kept].copy(), zones=zones,
+                          custom_zones=custom, indices=kept, duration_ms=int(ms[-1]),
+                          min_step=min_step, deviation=deviation)
+    for arr in (out.times, out.time_ms, out.durations_ms, out.joints, out.indices,
+                out.deviation):
+        arr.setflags(write=False)
+    return out
+
+
+def straight_deviation(times, joints, kept) -> np.ndarray:
+    """Max over the samples of |straight interpolation between the kept points − joints|,
+    per joint, (6,), in the units of ``joints`` (times (N,) s, joints (N, 6), kept indices
+    (M,) increasing, first 0 and last N−1)."""
+    t = np.asarray(times, dtype=float)
+    j = np.asarray(joints, dtype=float)
+    seg = np.clip(np.searchsorted(kept, np.arange(t.size), side="right") - 1, 0,
+                  kept.size - 2)
+    a, b = kept[seg], kept[seg + 1]
+    w = ((t - t[a]) / (t[b] - t[a]))[:, None]
+    line = j[a] + w * (j[b] - j[a])
+    return np.abs(line - j).max(axis=0)
+
+
+# Internals ------------------------------------------------------------------------------
+def _positive(value, name, least):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError("must be a number", name=name, value=value) from None
+    if not np.isfinite(v) or v <= 0 or v < least:
+        raise InputError("out of range", name=name, value=v,
+                         valid=f">= {least:g}" if least > 0 else "> 0")
+    return v
+
+
+def _uniform(ms, min_ms):
+    kept = [0]
+    n = ms.size
+    while True:
+        i = int(np.searchsorted(ms, ms[kept[-1]] + min_ms, side="left"))
+        if i >= n:
+            break
+        kept.append(i)
+    return np.array(kept, dtype=np.int64)
+
+
+def _error_driven(t, ms, joints, min_ms, max_ms, tol):
+    n = ms.size
+    kept = [0]
+    while True:
+        a = kept[-1]
+        lo = int(np.searchsorted(ms, ms[a] + min_ms, side="left"))
+        if lo >= n:
+            break
+        hi = int(np.searchsorted(ms, ms[a] + max_ms, side="right")) - 1
+        hi = max(min(hi, n - 1), lo)
+
+        def ok(b, a=a):
+            if b - a < 2:
+                return True
+            w = ((t[a + 1:b] - t[a]) / (t[b] - t[a]))[:, None]
+            line = joints[a] + w * (joints[b] - joints[a])
+            return float(np.abs(line - joints[a + 1:b]).max()) <= tol
+
+        if ok(hi):
+            best = hi
+        elif not ok(lo):
+            best = lo                      # the floor: never closer than min_step
+        else:
+            good, bad = lo, hi             # bisection: ok(good), not ok(bad)
+            while bad - good > 1:
+                mid = (good + bad) // 2
+                if ok(mid):
+                    good = mid
+                else:
+                    bad = mid
+            best = good
+        kept.append(best)
+        if best == n - 1:
+            break
+    return np.array(kept, dtype=np.int64)
+
+
+def _close(kept, ms, min_ms):
+    last = ms.size - 1
+    if kept[-1] == last:
+        return kept
+    if ms[last] - ms[kept[-1]] >= min_ms or kept.size == 1:
+        return np.append(kept, last)
+    kept = kept.copy()
+    kept[-1] = last
+    return kept
+
+
+def _zone(kind, value, name, custom):
+    if not isinstance(value, str):
+        raise InputError("must be a string", name=name, value=value)
+    if kind == "fanuc":
+        m = _CNT.fullmatch(value)
+        if value == "FINE" or (m and 0 <= int(m.group(1)) <= 100 and
+                               str(int(m.group(1))) == m.group(1)):
+            return value
+        raise InputError("not a FANUC termination", name=name, value=value,
+                         valid="FINE or CNT0 … CNT100")
+    if value in RAPID_ZONES or value in dict(custom):
+        return value
+    raise InputError("not a zone RAPID predefines, nor one declared in custom_zones",
+                     name=name, value=value, valid=", ".join(RAPID_ZONES))
+
+
+def _custom_zones(kind, custom):
+    if not custom:
+        return ()
+    if kind != "abb":
+        raise InputError("custom zonedata are for ABB RAPID only", name="custom_zones",
+                         value=dict(custom))
+    out = []
+    for name, radius in sorted(dict(custom).items()):
+        if not isinstance(name, str) or not _RAPID_IDENT.fullmatch(name) or name in RAPID_ZONES:
+            raise InputError("not a new RAPID identifier (letter, then letters, digits or _, "
+                             "≤ 32 characters, not a predefined zone)", name="custom_zones",
+                             value=name)
+        r = _positive(radius, f"custom_zones[{name}]", 0.0)
+        out.append((name, r))
+    return tuple(out)
