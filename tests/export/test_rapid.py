@@ -56,6 +56,7 @@ def test_one_explicit_moveabsj_per_move_with_its_time(abb):
     assert moves[0] == ("1", "v200", "", "fine", "tool0")
     for k, (i, speed, t, zone, tool) in enumerate(moves[1:], start=1):
         assert int(i) == k + 1 and speed == "v1000" and tool == "tool0"
+        assert zone == instr.zones[k]
         assert t == f"\\T:={instr.durations_ms[k] / 1000:.3f}"
     assert text.startswith("MODULE HEY\n") and text.endswith("ENDMODULE\n")
     assert "  PROC main()\n" in text and "  ENDPROC\n" in text

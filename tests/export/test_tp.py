@@ -56,9 +56,9 @@ def test_layout_follows_the_controller_listing(fanuc):
     assert text.count("P[") == 2 * len(instr)
     block = text.split("/POS\n")[1].split("};")[0]
     assert block.startswith("P[1]{\n   GP1:\n\tUF : 0, UT : 2,\n\tJ1=")
-    assert re.search(r"\tJ1= +-?\d+\.\d{3} deg,\tJ2= +-?\d+\.\d{3} deg,\tJ3= +-?\d+\.\d{3} deg,"
-                     r"\n\tJ4= +-?\d+\.\d{3} deg,\tJ5= +-?\d+\.\d{3} deg,\tJ6= +-?\d+\.\d{3} deg\n$",
-                     block)
+    value = r" +-?\d+\.\d{3} deg"
+    assert re.search(rf"\tJ1={value},\tJ2={value},\tJ3={value},"
+                     rf"\n\tJ4={value},\tJ5={value},\tJ6={value}\n$", block)
     assert text.isascii() and "\r" not in text
 
 

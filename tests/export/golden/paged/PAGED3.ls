@@ -1,0 +1,26 @@
+/PROG  PAGED3
+/ATTR
+OWNER		= MNEDITOR;
+COMMENT		= "planner";
+CREATE		= DATE 23-11-14  TIME 22:13:20;
+MODIFIED	= DATE 23-11-14  TIME 22:13:20;
+LINE_COUNT	= 1;
+PROTECT		= READ_WRITE;
+TCD:  STACK_SIZE	= 0,
+      TASK_PRIORITY	= 50,
+      TIME_SLICE	= 0,
+      BUSY_LAMP_OFF	= 0,
+      ABORT_REQUEST	= 0,
+      PAUSE_REQUEST	= 0;
+DEFAULT_GROUP	= 1,*,*,*,*;
+CONTROL_CODE	= 00000000 00000000;
+/MN
+   1:J P[1] 10msec FINE ;
+/POS
+P[1]{
+   GP1:
+	UF : 0, UT : 1,
+	J1=    12.605 deg,	J2=    -5.546 deg,	J3=    21.818 deg,
+	J4=     6.859 deg,	J5=   -39.649 deg,	J6=    57.021 deg
+};
+/END

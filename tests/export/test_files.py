@@ -1,0 +1,53 @@
+"""The XML of Fig. 7.10 and joints.csv: structure and round trips."""
+
+import numpy as np
+import pytest
+from conftest import mapped, small_joint_path
+from lxml import etree
+
+from planner.errors import InputError
+from planner.export import format_joints_csv, format_xml
+from planner.export.readback import parse_joints_csv, parse_xml
+
+
+def test_xml_has_the_structure_of_figure_7_10(arm):
+    jt = mapped(arm)
+    data = format_xml(jt.times, jt.q)
+    assert data.startswith(b"<?xml version='1.0' encoding='UTF-8'?>\n<trajectory>")
+    root = etree.fromstring(data)
+    assert root.tag == "trajectory" and root[0].tag == "data"
+    assert set(root[0].attrib) == {"dt", "tf"}
+    points = root[1:]
+    assert len(points) == jt.times.size and {p.tag for p in points} == {"point"}
+    assert all(list(p.attrib) == ["t", "q1", "q2", "q3", "q4", "q5", "q6"] for p in points)
+
+
+def test_xml_round_trip_in_degrees(arm):
+    jt = mapped(arm)
+    dt, tf, t, q = parse_xml(format_xml(jt.times, jt.q))
+    assert dt == pytest.approx(1e-3, abs=1e-9) and tf == pytest.approx(1.2, abs=1e-9)
+    assert np.abs(t - (jt.times - jt.times[0])).max() <= 5e-7
+    assert np.abs(q - np.degrees(jt.q)).max() <= 5e-5 + 1e-12
+
+
+def test_csv_round_trip_in_radians_with_a_units_line(arm):
+    jt = mapped(arm)
+    text = format_joints_csv(jt.times, jt.q, robot_name=arm)
+    first, header = text.split("\n")[:2]
+    assert first.startswith("#") and "s" in first and "rad" in first and arm in first
+    assert header == "t,q1,q2,q3,q4,q5,q6"
+    t, q = parse_joints_csv(text)
+    assert np.abs(t - (jt.times - jt.times[0])).max() <= 5e-7
+    assert np.abs(q - jt.q).max() <= 5e-10
+    assert "-0.000000000," not in text
+
+
+def test_nan_and_bad_shapes_are_refused():
+    t, q = small_joint_path()
+    q = q.copy()
+    q[3, 2] = np.nan
+    for fmt in (format_xml, format_joints_csv):
+        with pytest.raises(InputError, match="finite"):
+            fmt(t, q)
+        with pytest.raises(InputError):
+            fmt(t, q[:, :4])
