@@ -107,7 +107,7 @@ def format_rapid(instr, module: str, *, approach_speed: str = "v100",
     if len(parts) == 1:
         body = _moves(instr, parts[0], approach_speed, tool, soft)
         return _module(module, header, instr, parts[0],
-                       [_proc("main", [_tpwrite(f"planner: {module}, {n} moves, "
+                       [_proc("main", [_tpwrite(f"{module}: {n} moves, "
                                                 f"{instr.duration_ms / 1000:.3f} s")]
                               + body + unsoft)])
     names = [f"{module}_{k}" for k in range(1, len(parts) + 1)]
@@ -115,7 +115,7 @@ def format_rapid(instr, module: str, *, approach_speed: str = "v100",
     for p in procs:
         _ident(p, "module", f"the procedure names {procs[0]}…{procs[-1]} must be RAPID "
                             "identifiers (≤ 32 characters): shorten the module name")
-    main_body = [_tpwrite(f"planner: {module}, {n} moves in {len(parts)} parts, "
+    main_body = [_tpwrite(f"{module}: {n} moves in {len(parts)} parts, "
                           f"{instr.duration_ms / 1000:.3f} s")]
     main_body += [f"{p};" for p in procs] + unsoft
     files = {f"{module}.mod": _module(module, header, instr, range(0), [_proc("main",
@@ -160,8 +160,8 @@ def _moves(instr, moves, approach_speed, tool, soft):
 
 
 def _tpwrite(text):
-    if len(text) > MAX_STRING:
-        text = text[:MAX_STRING]
+    # ≤ 32 + 49 characters with the longest identifier and a 10-digit move count; the
+    # module tests check the 80-character RAPID limit on the longest names.
     return f'TPWrite "{text}";'
 
 
