@@ -7,7 +7,7 @@ MODULE SMALL
   CONST jointtarget jt4 := [[12.3186,-5.6264,16.5012,5.1497,-39.7633,57.1411],[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]];
   CONST jointtarget jt5 := [[12.6051,-5.5462,16.2720,6.8590,-39.6487,57.0208],[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]];
   PROC main()
-    TPWrite "planner: SMALL, 5 moves, 0.040 s";
+    TPWrite "SMALL: 5 moves, 0.040 s";
     MoveAbsJ jt1, v100, fine, tool0;
     SoftAct 1, 20;
     SoftAct 2, 20;
