@@ -44,6 +44,7 @@ def size(value) -> int:
 
 def bench(name, duration, dt, min_step, seed):
     from planner import export, robots
+    from planner.errors import LimitError
     from planner.robots.mapping import map_trajectory
 
     robot = robots.load(name)
@@ -60,7 +61,14 @@ def bench(name, duration, dt, min_step, seed):
         rows.append((label, sec, out))
         return out
 
-    stage("limit gate (check_exportable)", lambda: export.check_exportable(jt))
+    def gate():
+        try:
+            export.check_exportable(jt)
+            return "passes"
+        except LimitError as exc:
+            return f"refuses it: {str(exc).splitlines()[1].strip()}"
+
+    verdict = stage("limit gate (check_exportable)", gate)
     instr = stage(f"instruction list (uniform ≥ {min_step:g} s)",
                   lambda: export.instructions(jt.times, jt.q, robot_name=name,
                                               min_step=min_step))
@@ -86,8 +94,9 @@ def bench(name, duration, dt, min_step, seed):
               lambda: export.write_outputs(Path(tmp) / "out", files, force=True))
     for label, sec, out in rows:
         print(f"  {label:<42s} {1e3 * sec:8.1f} ms  ({sec / mapping:6.3f}× mapping)"
-              + (f"  {size(out) / 1e6:6.2f} MB" if isinstance(out, str | bytes | dict)
-                 else ""))
+              + (f"  {size(out) / 1e6:6.2f} MB" if isinstance(out, bytes | dict) or
+                 (isinstance(out, str) and label.startswith("format")) else ""))
+    print(f"  the gate {verdict} (the formatters are timed all the same)")
     print(f"  moves: {len(instr)} uniform (steps {instr.durations_ms[1:].min()}…"
           f"{instr.durations_ms[1:].max()} ms, sum {instr.durations_ms.sum()} ms), deviation "
           f"≤ {instr.max_deviation:.4f} deg; {len(err)} error-driven (≤ "
