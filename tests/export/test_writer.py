@@ -116,3 +116,12 @@ def test_export_refuses_to_overwrite_without_force(tmp_path):
     assert os.stat(tmp_path / "b" / "HEY.mod").st_mtime_ns == stamp
     e = export_plan(jt, tmp_path / "b", name="HEY", zone="z10", force=True)
     assert "z10" in (tmp_path / "b" / "HEY.mod").read_text() and e.instructions.zones[1] == "z10"
+
+
+def test_export_writes_every_page_of_a_split_program(tmp_path):
+    jt = mapped("fanuc_lrmate200ic")
+    e = export_plan(jt, tmp_path / "b", name="HEY", program_options={"moves_per_page": 50})
+    pages = [f"HEY{k}.ls" for k in range(1, -(-len(e.instructions) // 50) + 1)]
+    assert sorted(p.name for p in e.written) == sorted(
+        ["HEY.ls", *pages, "trajectory.xml", "joints.csv", "limits.txt"])
+    assert "no checked limit exceeded" in (tmp_path / "b" / "limits.txt").read_text()
