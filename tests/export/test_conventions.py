@@ -90,3 +90,25 @@ def test_a_pen_path_written_for_the_abb_stays_on_its_plane():
     _, p = _written_points(jt.robot_name, format_rapid(instr, "PEN"), parse_rapid)
     assert np.abs(p[:, 0] - X_PLANE[jt.robot_name]).max() < 3e-6
     np.testing.assert_allclose(p, jt.X_BT[instr.indices, :3, 3], atol=3e-6)
+
+
+#: Joint axes of ROS-Industrial's models (fanuc_lrmate200ic_support/urdf/
+#: lrmate200ic_macro.xacro, abb_irb120_support/urdf/irb120_3_58_macro.xacro), whose drivers
+#: apply J3 = q3 − q2 (FANUC, J23_factor = 1) and the identity (ABB) to these axes.
+ROS_INDUSTRIAL_AXES = {
+    "fanuc_lrmate200ic": [(0, 0, 1), (0, 1, 0), (0, -1, 0), (-1, 0, 0), (0, -1, 0), (-1, 0, 0)],
+    "abb_irb120": [(0, 0, 1), (0, 1, 0), (0, 1, 0), (1, 0, 0), (0, 1, 0), (1, 0, 0)],
+}
+
+
+@pytest.mark.parametrize("name", sorted(ROS_INDUSTRIAL_AXES))
+def test_our_joint_axes_are_those_the_drivers_convert(name):
+    from pathlib import Path
+
+    from lxml import etree
+
+    urdf = Path(__file__).resolve().parents[2] / "robots" / f"{name}.urdf"
+    root = etree.parse(str(urdf)).getroot()
+    axes = {j.get("name"): tuple(int(float(v)) for v in j.find("axis").get("xyz").split())
+            for j in root.findall("joint") if j.get("type") == "revolute"}
+    assert [axes[f"joint_{i}"] for i in range(1, 7)] == ROS_INDUSTRIAL_AXES[name]
