@@ -34,7 +34,13 @@ def test_a_plan_within_limits_passes(arm):
     check_exportable(mapped(arm))
 
 
-def test_a_too_fast_plan_is_refused_with_one_line_per_violation(arm, tmp_path):
+def test_a_too_fast_plan_is_refused_with_one_line_per_violation(arm, tmp_path, monkeypatch):
+    from planner.export import pipeline
+
+    def reached(*args, **kwargs):
+        raise AssertionError("a formatter was reached past a limit")
+    for f in ("instructions", "format_tp", "format_rapid", "format_xml", "format_joints_csv"):
+        monkeypatch.setattr(pipeline, f, reached)
     jt = remapper(arm, FAST)(1.0)
     assert not jt.report.ok
     with pytest.raises(LimitError) as info:
