@@ -1,0 +1,346 @@
+"""Fitting a recording with minimum-jerk via points (§4.1 and Fig. 4.3 of the seed, after
+Wada & Kawato, "A via-point time optimization algorithm for complex sequential trajectory
+formation", Neural Networks 17(3), 2004).
+
+The fit starts from the two end samples, solves the minimum-jerk trajectory through the
+current via points at their recorded times (MJTF, §3.2), adds the recorded sample farthest
+from that reproduction as a new via point, and repeats until the largest distance between
+the reproduction and the samples is at most the tolerance (or the via-point cap is hit).
+MJTF through given points always has a unique solution (§3.2), and a via point at every
+sample reproduces the samples exactly, so the loop ends.
+
+Then, optionally, the via times are re-optimized (MJTO, §3.3, started from the recorded
+times, total duration fixed); the refined times are kept only if the reproduction still
+meets the tolerance against the samples at their recorded times.
+
+End conditions: by default the recording's own velocity and acceleration at its first and
+last samples, estimated by a least-squares cubic over a short window (`END_WINDOW` s, at
+least `END_MIN_SAMPLES` samples) at each end; ``ends="rest"`` imposes zero velocity and
+acceleration (for recordings cut at rest). Either way the via points include the two end
+samples, and the error guarantee is measured against every sample.
+
+Cost per iteration: the samples keep their segment and their six Hermite basis weights
+(`planner.mj._basis.HERMITE` in the local time of their segment); inserting a via point
+(found by bisection in the sorted via indices) recomputes only the weights of the samples
+of the split segment. The MJTF solve is the O(n) banded Cholesky of
+`planner.mj.fixed_times.solve_states`; evaluating the reproduction is one gather and a
+6-term sum per sample. Pure numerics: no file I/O.
+
+Units: times in seconds, positions in metres, errors in metres (Euclidean distances).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from planner._checks import finite, float_array
+from planner.errors import InputError, SolverError
+from planner.mj import _basis
+from planner.mj.fixed_times import normalized_states, solve_states
+from planner.primitives.primitive import Primitive, Source, _valid_name
+
+#: Smallest default tolerance on the max error, metres.
+MIN_TOLERANCE = 2e-3
+#: Default tolerance as a fraction of the motion's extent (its bounding box's largest side).
+EXTENT_FRACTION = 0.01
+#: Window over which the end velocity and acceleration are estimated, seconds.
+END_WINDOW = 0.15
+#: Fewest samples in that window (when the recording has them).
+END_MIN_SAMPLES = 6
+#: End-condition modes.
+ENDS = ("recording", "rest")
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """The outcome of `fit_recording`.
+
+    Attributes:
+        primitive: the fitted `Primitive` (via times shifted to start at 0 s; its source is
+            the given `Source` with ``tolerance``, ``rms_error``, ``max_error`` and
+            ``capped`` filled in).
+        via_indices: shape (n,), int, the indices of the samples used as via points
+            (sorted; the first and the last sample always).
+        rms_error: root mean square of the distances between the primitive's trajectory
+            and the samples at their recorded times, metres.
+        max_error: the largest such distance, metres.
+        tolerance: the tolerance on ``max_error`` that was used, metres.
+        capped: ``True`` when the fit stopped at ``max_via_points`` with ``max_error``
+            above the tolerance; ``False`` means ``max_error <= tolerance``.
+        iterations: MJTF solves in the via-point loop (= ``len(history)``).
+        history: shape (iterations,), the max error after each solve, metres.
+        refined: ``True`` when the primitive's via times are the MJTO-refined ones,
+            ``False`` when they are the recorded times of the via samples.
+        refinement: what happened to the time refinement, in words (``"kept"``,
+            ``"rejected: ..."``, ``"skipped: ..."``, ``"off"``, ``"failed: ..."``).
+        unrefined_max_error: the max error with the recorded via times, metres.
+    """
+
+    primitive: Primitive
+    via_indices: np.ndarray
+    rms_error: float
+    max_error: float
+    tolerance: float
+    capped: bool
+    iterations: int
+    history: np.ndarray
+    refined: bool = False
+    refinement: str = "off"
+    unrefined_max_error: float = math.nan
+
+
+def default_tolerance(samples) -> float:
+    """max(`MIN_TOLERANCE`, `EXTENT_FRACTION` × the largest side of the samples' bounding
+    box), metres."""
+    x = np.asarray(samples, dtype=float)
+    extent = float(np.max(np.ptp(x, axis=0))) if x.size else 0.0
+    return max(MIN_TOLERANCE, EXTENT_FRACTION * extent)
+
+
+def fit_recording(
+    times,
+    samples,
+    *,
+    name: str,
+    tolerance: float | None = None,
+    max_via_points: int = 100,
+    refine_times: bool = True,
+    source: Source | None = None,
+    progress: Callable[[int, float], None] | None = None,
+    ends: str = "recording",
+) -> FitResult:
+    """Fits a recorded 3-D path with a minimum-jerk primitive (Wada & Kawato; §4.1).
+
+    Args:
+        times: sample times, shape (N,), seconds, strictly increasing (any start).
+        samples: positions, shape (N, 3), metres, finite (fill or cut gaps first), N >= 2.
+        name: the primitive's name (letters, digits, ``_``, ``-``, ``.``).
+        tolerance: bound on the max distance between the fit and the samples, metres,
+            > 0; default `default_tolerance` (max(2 mm, 1 % of the motion's extent)).
+        max_via_points: cap on the number of via points, the two ends included (>= 2).
+        refine_times: try re-optimizing the via times (MJTO from the recorded times) and
+            keep them if the max error still meets the tolerance.
+        source: provenance to store (default ``Source(kind="mocap")``); its ``tolerance``,
+            ``rms_error``, ``max_error`` and ``capped`` are overwritten by the fit.
+        progress: called as ``progress(iteration, max_error)`` once per iteration.
+        ends: ``"recording"`` (end velocity/acceleration estimated from the samples) or
+            ``"rest"`` (zero velocity and acceleration at both ends).
+
+    Returns:
+        A `FitResult`; ``max_error <= tolerance`` unless ``capped``.
+
+    Raises:
+        InputError: bad shapes, non-finite values, non-increasing times, fewer than two
+            samples, a tolerance that is not > 0, a cap below 2, an invalid name.
+    """
+    t, x = _check_inputs(times, samples)
+    if not isinstance(name, str) or not _valid_name(name):
+        raise InputError("must be a non-empty name of letters, digits, '_', '-', '.'",
+                         name="name", value=name)
+    tol = _check_tolerance(tolerance, x)
+    cap = _check_cap(max_via_points)
+    if ends not in ENDS:
+        raise InputError("unknown end conditions", name="ends", value=ends,
+                         valid=", ".join(repr(e) for e in ENDS))
+    if source is None:
+        source = Source(kind="mocap")
+    elif not isinstance(source, Source):
+        raise InputError("must be a Source or None", name="source",
+                         value=type(source).__name__)
+    if progress is not None and not callable(progress):
+        raise InputError("must be callable or None", name="progress",
+                         value=type(progress).__name__)
+
+    t = t - t[0]
+    start, end = (_rest(), _rest()) if ends == "rest" else _end_conditions(t, x)
+    fitter = _Fitter(t, x, start, end)
+    history = []
+    while True:
+        err = fitter.solve()
+        worst = int(np.argmax(err))
+        max_err = float(err[worst])
+        history.append(max_err)
+        if progress is not None:
+            progress(len(history), max_err)
+        if max_err <= tol or len(fitter.via) >= min(cap, t.size):
+            break
+        fitter.insert(worst)
+    capped = max_err > tol
+    via = np.array(fitter.via, dtype=int)
+    via_times = t[via]
+    via_points = x[via]
+
+    refined, refinement = False, "off"
+    if refine_times:
+        if capped:
+            refinement = "skipped: the via-point cap stopped the fit above the tolerance"
+        elif via.size <= 2:
+            refinement = "skipped: two via points have no interior time to refine"
+        else:
+            refined, refinement, refined_times = _refine(t, x, via_times, via_points,
+                                                         start, end, tol)
+            if refined:
+                via_times = refined_times
+
+    src = replace(source, tolerance=tol, capped=capped)
+    prim = Primitive(name=name, times=via_times, points=via_points, start=start, end=end,
+                     source=src)
+    # The reported errors are those of the stored primitive, evaluated independently of
+    # the incremental bookkeeping above.
+    dist = np.linalg.norm(prim.trajectory().eval(t) - x, axis=1)
+    rms, final_max = float(np.sqrt(np.mean(dist**2))), float(np.max(dist))
+    prim = prim.replace(source=replace(src, rms_error=rms, max_error=final_max))
+    return FitResult(primitive=prim, via_indices=via, rms_error=rms, max_error=final_max,
+                     tolerance=tol, capped=capped, iterations=len(history),
+                     history=np.array(history), refined=refined, refinement=refinement,
+                     unrefined_max_error=max_err)
+
+
+# --------------------------------------------------------------------------- checks
+def _check_inputs(times, samples):
+    t = float_array(times, "times")
+    x = float_array(samples, "samples")
+    if t.ndim != 1:
+        raise InputError("must be a 1-D array of sample times", name="times", value=t.shape,
+                         valid="shape (N,)")
+    if t.size < 2:
+        raise InputError("need at least two samples", name="times", value=t.size,
+                         valid=">= 2")
+    if x.shape != (t.size, 3):
+        raise InputError("must have one 3-D position per sample time", name="samples",
+                         value=x.shape, valid=f"shape ({t.size}, 3)")
+    finite(t, "times")
+    finite(x, "samples")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        i = int(np.argmax(dt <= 0)) + 1
+        raise InputError("must increase strictly", name="times", index=i, value=t[i],
+                         valid=f"> {t[i - 1]:.9g} s")
+    return t, x
+
+
+def _check_tolerance(tolerance, x) -> float:
+    if tolerance is None:
+        return default_tolerance(x)
+    try:
+        tol = float(tolerance)
+    except (TypeError, ValueError):
+        raise InputError("not a number", name="tolerance", value=tolerance) from None
+    if not (math.isfinite(tol) and tol > 0):
+        raise InputError("must be a finite distance > 0", name="tolerance", value=tol,
+                         valid="> 0 m")
+    return tol
+
+
+def _check_cap(max_via_points) -> int:
+    if isinstance(max_via_points, bool) or not isinstance(max_via_points,
+                                                          (int, np.integer)):
+        raise InputError("must be an integer", name="max_via_points",
+                         value=max_via_points, valid=">= 2")
+    if max_via_points < 2:
+        raise InputError("must count at least the two end points", name="max_via_points",
+                         value=int(max_via_points), valid=">= 2")
+    return int(max_via_points)
+
+
+# ------------------------------------------------------------------- end conditions
+def _rest():
+    return (np.zeros(3), np.zeros(3))
+
+
+def _end_conditions(t, x):
+    """(velocity, acceleration) at the first and the last sample, from a least-squares
+    polynomial (cubic when there are enough samples) over a short window at each end."""
+    n = t.size
+    dt = float(np.median(np.diff(t)))
+    w = min(n, max(END_MIN_SAMPLES, int(round(END_WINDOW / dt)) + 1))
+    degree = min(3, w - 1)
+    return (_local_derivatives(t[:w], x[:w], t[0], degree),
+            _local_derivatives(t[-w:], x[-w:], t[-1], degree))
+
+
+def _local_derivatives(t, x, at, degree):
+    span = float(t[-1] - t[0])
+    u = (t - at) / span
+    coeffs = np.polynomial.polynomial.polyfit(u, x, degree)  # (degree+1, 3) in u
+    velocity = coeffs[1] / span
+    acceleration = (2.0 * coeffs[2] / span**2) if degree >= 2 else np.zeros(3)
+    return (velocity, acceleration)
+
+
+# ------------------------------------------------------------------- incremental fit
+class _Fitter:
+    """Via points as sorted sample indices, with each sample's segment and basis weights.
+
+    ``seg[j]`` is the segment holding sample j (the last sample belongs to the last
+    segment, at local time 1); ``basis[j]`` its six Hermite weights, so that the
+    reproduction at sample j is p0 + Σ_c basis[j, c]·y[c, seg[j]] with y the normalized end
+    states of `normalized_states` (positions relative to p0).
+    """
+
+    def __init__(self, t, x, start, end):
+        self.t = t
+        self.x = x
+        self.start = start
+        self.end = end
+        n = t.size
+        self.via = [0, n - 1]
+        self.seg = np.zeros(n, dtype=np.intp)
+        self.basis = np.empty((n, 6))
+        self._set_basis(0, n, 0, n - 1)
+
+    def _set_basis(self, lo, hi, i0, i1):
+        """Basis weights of samples lo..hi-1, all in the segment from sample i0 to i1."""
+        t0, t1 = self.t[i0], self.t[i1]
+        s = (self.t[lo:hi] - t0) / (t1 - t0)
+        powers = s[:, None] ** np.arange(6)[None, :]
+        self.basis[lo:hi] = powers @ _basis.HERMITE
+
+    def insert(self, j: int) -> None:
+        """Makes sample j a via point (it is not one yet)."""
+        k = bisect.bisect_right(self.via, j) - 1  # segment k runs via[k] → via[k+1]
+        i0, i1 = self.via[k], self.via[k + 1]
+        self.via.insert(k + 1, j)
+        self.seg[j:] += 1
+        self._set_basis(i0, j, i0, j)
+        hi = i1 + 1 if i1 == self.t.size - 1 else i1
+        self._set_basis(j, hi, j, i1)
+
+    def solve(self) -> np.ndarray:
+        """MJTF through the current via points; the distance at every sample, metres."""
+        via = np.asarray(self.via)
+        tv = self.t[via]
+        h = np.diff(tv)
+        z = solve_states(h, self.x[via], self.start, self.end)  # (3, n, 3)
+        y = normalized_states(h, z)                              # (6, n-1, 3)
+        seg = self.seg
+        rep = z[0, :-1][seg] + np.einsum("nc,cnd->nd", self.basis, y[:, seg])
+        diff = rep - self.x
+        err = np.sqrt(np.einsum("nd,nd->n", diff, diff))
+        err[via] = 0.0  # interpolated exactly (up to rounding): never chosen again
+        return err
+
+
+def _refine(t, x, via_times, via_points, start, end, tol):
+    """MJTO of the via times from the recorded ones; (kept, words, times)."""
+    from planner.mj import mjto
+
+    try:
+        traj = mjto(via_points, float(t[-1]), start=start, end=end, times=via_times)
+    except SolverError as exc:
+        return False, f"failed: {exc}", None
+    refined_times = np.array(traj.breaks)
+    refined_times[0], refined_times[-1] = 0.0, t[-1]
+    err = float(np.max(np.linalg.norm(traj.eval(t) - x, axis=1)))
+    if err <= tol:
+        return True, f"kept (max error {err:.3g} m <= tolerance {tol:.3g} m)", refined_times
+    return False, (f"rejected: the refined times give a max error of {err:.3g} m > "
+                   f"tolerance {tol:.3g} m"), None
+
+
+__all__ = ["ENDS", "FitResult", "default_tolerance", "fit_recording"]
