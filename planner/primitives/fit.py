@@ -41,17 +41,15 @@ import numpy as np
 from planner._checks import finite, float_array
 from planner.errors import InputError, SolverError
 from planner.mj import _basis
-from planner.mj.fixed_times import normalized_states, solve_states
+from planner.mj.fixed_times import _solve_hard
 from planner.primitives.primitive import Primitive, Source, _valid_name
 
 #: Smallest default tolerance on the max error, metres.
 MIN_TOLERANCE = 2e-3
 #: Default tolerance as a fraction of the motion's extent (its bounding box's largest side).
 EXTENT_FRACTION = 0.01
-#: Window over which the end velocity and acceleration are estimated, seconds.
-END_WINDOW = 0.15
-#: Fewest samples in that window (when the recording has them).
-END_MIN_SAMPLES = 6
+#: Largest number of one-sample moves of a via point after each insertion.
+MAX_SLIDE = 20
 #: End-condition modes.
 ENDS = ("recording", "rest")
 
@@ -157,11 +155,10 @@ def fit_recording(
                          value=type(progress).__name__)
 
     t = t - t[0]
-    start, end = (_rest(), _rest()) if ends == "rest" else _end_conditions(t, x)
-    fitter = _Fitter(t, x, start, end)
+    fitter = _Fitter(t, x, fit_ends=ends == "recording")
     history = []
+    err = fitter.solve()
     while True:
-        err = fitter.solve()
         worst = int(np.argmax(err))
         max_err = float(err[worst])
         history.append(max_err)
@@ -169,9 +166,16 @@ def fit_recording(
             progress(len(history), max_err)
         if max_err <= tol or len(fitter.via) >= min(cap, t.size):
             break
-        fitter.insert(worst)
+        k = fitter.insert(worst)
+        err = _adjust(fitter, (k - 1, k, k + 1), fitter.solve())
     capped = max_err > tol
+    if not capped:
+        _prune(fitter, tol)
+    # One solve of the final via points: rejected trials of `_prune` leave the fitted end
+    # conditions of the trial behind.
+    max_err = float(np.max(fitter.solve()))
     via = np.array(fitter.via, dtype=int)
+    start, end = fitter.start, fitter.end
     via_times = t[via]
     via_points = x[via]
 
@@ -253,25 +257,6 @@ def _rest():
     return (np.zeros(3), np.zeros(3))
 
 
-def _end_conditions(t, x):
-    """(velocity, acceleration) at the first and the last sample, from a least-squares
-    polynomial (cubic when there are enough samples) over a short window at each end."""
-    n = t.size
-    dt = float(np.median(np.diff(t)))
-    w = min(n, max(END_MIN_SAMPLES, int(round(END_WINDOW / dt)) + 1))
-    degree = min(3, w - 1)
-    return (_local_derivatives(t[:w], x[:w], t[0], degree),
-            _local_derivatives(t[-w:], x[-w:], t[-1], degree))
-
-
-def _local_derivatives(t, x, at, degree):
-    span = float(t[-1] - t[0])
-    u = (t - at) / span
-    coeffs = np.polynomial.polynomial.polyfit(u, x, degree)  # (degree+1, 3) in u
-    velocity = coeffs[1] / span
-    acceleration = (2.0 * coeffs[2] / span**2) if degree >= 2 else np.zeros(3)
-    return (velocity, acceleration)
-
 
 # ------------------------------------------------------------------- incremental fit
 class _Fitter:
@@ -283,11 +268,11 @@ class _Fitter:
     states of `normalized_states` (positions relative to p0).
     """
 
-    def __init__(self, t, x, start, end):
+    def __init__(self, t, x, fit_ends: bool):
         self.t = t
         self.x = x
-        self.start = start
-        self.end = end
+        self.fit_ends = fit_ends
+        self.start, self.end = _rest(), _rest()
         n = t.size
         self.via = [0, n - 1]
         self.seg = np.zeros(n, dtype=np.intp)
@@ -301,29 +286,161 @@ class _Fitter:
         powers = s[:, None] ** np.arange(6)[None, :]
         self.basis[lo:hi] = powers @ _basis.HERMITE
 
-    def insert(self, j: int) -> None:
-        """Makes sample j a via point (it is not one yet)."""
-        k = bisect.bisect_right(self.via, j) - 1  # segment k runs via[k] → via[k+1]
-        i0, i1 = self.via[k], self.via[k + 1]
-        self.via.insert(k + 1, j)
+    def insert(self, j: int) -> int:
+        """Makes sample j (not a via point yet) a via point; returns its position k in
+        `via`."""
+        k = bisect.bisect_right(self.via, j)
+        self.via.insert(k, j)
         self.seg[j:] += 1
+        self._rebase(k)
+        return k
+
+    def remove(self, k: int) -> None:
+        """Drops interior via point k (the inverse of `insert`)."""
+        j = self.via.pop(k)
+        self.seg[j:] -= 1
+        i0, i1 = self.via[k - 1], self.via[k]
+        hi = i1 + 1 if i1 == self.t.size - 1 else i1
+        self._set_basis(i0, hi, i0, i1)
+
+    def move(self, k: int, j: int) -> None:
+        """Moves interior via point k to sample j, strictly between its neighbours."""
+        old = self.via[k]
+        self.via[k] = j
+        if j > old:
+            self.seg[old:j] -= 1
+        else:
+            self.seg[j:old] += 1
+        self._rebase(k)
+
+    def _rebase(self, k: int) -> None:
+        """Basis weights of the two segments that meet at via point k."""
+        i0, j, i1 = self.via[k - 1], self.via[k], self.via[k + 1]
         self._set_basis(i0, j, i0, j)
         hi = i1 + 1 if i1 == self.t.size - 1 else i1
         self._set_basis(j, hi, j, i1)
 
     def solve(self) -> np.ndarray:
-        """MJTF through the current via points; the distance at every sample, metres."""
+        """MJTF through the current via points; the distance at every sample, metres.
+
+        With ``fit_ends`` the end velocities and accelerations are the least-squares best
+        for the samples: the trajectory is linear in them, so one banded solve with four
+        extra right-hand sides (their unit responses) gives the response matrix R (N, 4)
+        shared by the three axes, and the four values per axis are a small least squares.
+        """
         via = np.asarray(self.via)
-        tv = self.t[via]
-        h = np.diff(tv)
-        z = solve_states(h, self.x[via], self.start, self.end)  # (3, n, 3)
-        y = normalized_states(h, z)                              # (6, n-1, 3)
-        seg = self.seg
-        rep = z[0, :-1][seg] + np.einsum("nc,cnd->nd", self.basis, y[:, seg])
-        diff = rep - self.x
-        err = np.sqrt(np.einsum("nd,nd->n", diff, diff))
+        h = np.diff(self.t[via])
+        points = self.x[via]
+        if self.fit_ends:
+            points = np.hstack([points, np.zeros((via.size, 4))])
+            y = _states(h, _solve_hard(h, points, _UNIT_START, _UNIT_END))  # d = 7
+        else:
+            y = _states(h, _solve_hard(h, points, self.start, self.end))    # d = 3
+        rep = np.einsum("nc,ncd->nd", self.basis, y[self.seg])
+        if self.fit_ends:
+            base, response = rep[:, :3], rep[:, 3:]
+            self.start, self.end = _best_ends(response, self.x - base)
+            rep = base + response @ np.vstack([*self.start, *self.end])
+        err = _distances(rep, self.x)
         err[via] = 0.0  # interpolated exactly (up to rounding): never chosen again
         return err
+
+
+def _states(h: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Segment-major normalized end states with absolute positions, shape (n-1, 6, d):
+    (p0, h·v0, h²·a0, p1, h·v1, h²·a1), so that a sample's value is one gather of 6·d
+    contiguous numbers and a 6-term sum with its basis weights."""
+    hh = h[:, None]
+    y = np.empty((h.size, 6, z.shape[2]))
+    y[:, 0] = z[0, :-1]
+    y[:, 1] = hh * z[1, :-1]
+    y[:, 2] = hh * hh * z[2, :-1]
+    y[:, 3] = z[0, 1:]
+    y[:, 4] = hh * z[1, 1:]
+    y[:, 5] = hh * hh * z[2, 1:]
+    return y
+
+
+def _distances(rep: np.ndarray, x: np.ndarray) -> np.ndarray:
+    diff = rep - x
+    return np.sqrt(np.einsum("nd,nd->n", diff, diff))
+
+
+def _best_ends(response: np.ndarray, residual: np.ndarray):
+    """Least-squares (v0, a0, vf, af) per axis: min ‖response @ c − residual‖, response
+    (N, 4) shared by the axes, residual (N, 3). Normal equations on unit-scaled columns;
+    a column without response (all samples are via points there) gets 0."""
+    scale = np.sqrt(np.einsum("nk,nk->k", response, response))
+    use = scale > 1e-12 * max(1.0, float(np.max(scale)))
+    c = np.zeros((4, 3))
+    if use.any():
+        a = response[:, use] / scale[use]
+        try:
+            sol = np.linalg.solve(a.T @ a, a.T @ residual)
+        except np.linalg.LinAlgError:
+            sol = np.linalg.lstsq(a, residual, rcond=None)[0]
+        c[use] = sol / scale[use, None]
+    return (c[0], c[1]), (c[2], c[3])
+
+
+#: Unit end conditions of the four response columns (v0, a0, vf, af) after three zero
+#: position columns (the rest solution).
+_UNIT_START = (np.array([0.0, 0, 0, 1, 0, 0, 0]), np.array([0.0, 0, 0, 0, 1, 0, 0]))
+_UNIT_END = (np.array([0.0, 0, 0, 0, 0, 1, 0]), np.array([0.0, 0, 0, 0, 0, 0, 1]))
+
+
+def _adjust(fitter: _Fitter, positions, err: np.ndarray) -> np.ndarray:
+    """Slides the interior via points at ``positions`` along the recording, one sample at
+    a time, while the sum of squared errors decreases (Wada & Kawato's via-time search,
+    on the sample grid: a via point's position is the recording at its time). ``err``:
+    the distances of the current configuration; returns those of the accepted one."""
+    sse = float(err @ err)
+    last = len(fitter.via) - 1
+    for k in positions:
+        if not 0 < k < last:
+            continue
+        for step in (1, -1):
+            moved = False
+            for _ in range(MAX_SLIDE):
+                j = fitter.via[k] + step
+                if not fitter.via[k - 1] < j < fitter.via[k + 1]:
+                    break
+                old = fitter.via[k]
+                fitter.move(k, j)
+                trial = fitter.solve()
+                trial_sse = float(trial @ trial)
+                if trial_sse < sse:
+                    err, sse, moved = trial, trial_sse, True
+                else:
+                    fitter.move(k, old)
+                    break
+            if moved:
+                break
+    return err
+
+
+def _prune(fitter: _Fitter, tol: float) -> None:
+    """Drops via points that the tolerance does not need: each interior via point in turn
+    is removed, its neighbours slid (`_adjust`), and the removal kept if the max error
+    stays within ``tol``; otherwise the via points are put back. Sweeps
+    until none goes."""
+    changed = True
+    while changed:
+        changed = False
+        k = 1
+        while k < len(fitter.via) - 1:
+            saved = list(fitter.via)
+            j = fitter.via[k]
+            fitter.remove(k)
+            if float(np.max(_adjust(fitter, (k - 1, k), fitter.solve()))) <= tol:
+                changed = True
+                continue
+            for kk in (k - 1, k):  # slide the neighbours back, then restore the point
+                want = saved[kk if kk < k else kk + 1]
+                if 0 < kk < len(fitter.via) - 1 and fitter.via[kk] != want:
+                    fitter.move(kk, want)
+            fitter.insert(j)
+            k += 1
 
 
 def _refine(t, x, via_times, via_points, start, end, tol):
