@@ -9,21 +9,35 @@ the reproduction and the samples is at most the tolerance (or the via-point cap 
 MJTF through given points always has a unique solution (§3.2), and a via point at every
 sample reproduces the samples exactly, so the loop ends.
 
-Then, optionally, the via times are re-optimized (MJTO, §3.3, started from the recorded
-times, total duration fixed); the refined times are kept only if the reproduction still
-meets the tolerance against the samples at their recorded times.
+Two steps of Wada & Kawato's method, on the sample grid (a via point's position is the
+recording at its time, so moving its time moves it along the recording):
 
-End conditions: by default the recording's own velocity and acceleration at its first and
-last samples, estimated by a least-squares cubic over a short window (`END_WINDOW` s, at
-least `END_MIN_SAMPLES` samples) at each end; ``ends="rest"`` imposes zero velocity and
-acceleration (for recordings cut at rest). Either way the via points include the two end
-samples, and the error guarantee is measured against every sample.
+- after each insertion the new via point and its two neighbours slide one sample at a
+  time while the sum of squared errors decreases (`_adjust`);
+- once the tolerance is met, each interior via point is removed in turn (its neighbours
+  slid again) and stays removed if the max error still meets the tolerance (`_prune`).
 
-Cost per iteration: the samples keep their segment and their six Hermite basis weights
-(`planner.mj._basis.HERMITE` in the local time of their segment); inserting a via point
-(found by bisection in the sorted via indices) recomputes only the weights of the samples
-of the split segment. The MJTF solve is the O(n) banded Cholesky of
-`planner.mj.fixed_times.solve_states`; evaluating the reproduction is one gather and a
+With these, a trajectory that *is* minimum jerk through via points at sample times gives
+back exactly those via points (tests/primitives/test_fit.py).
+
+Then, optionally, the via times are re-optimized (MJTO, §3.3, the Newton method started
+from the recorded times, total duration fixed); the refined times are kept only if the
+reproduction still meets the tolerance against the samples at their recorded times.
+MJTO minimizes jerk, not the distance to the recording, so for real recordings it is
+usually rejected; `FitResult.refinement` says what happened.
+
+End conditions: by default (``ends="recording"``) the velocity and acceleration at the
+first and last via points are the least-squares best for the samples, re-estimated at
+every solve: the MJTF trajectory is linear in them, so their four unit responses are four
+extra right-hand sides of the same banded solve. ``ends="rest"`` imposes zero velocity
+and acceleration (for recordings cut at rest). Either way the via points include the two
+end samples, and the error guarantee is measured against every sample.
+
+Cost per solve: the samples keep their segment and their six Hermite basis weights
+(`planner.mj._basis.HERMITE` in the local time of their segment); inserting, moving or
+removing a via point (found by bisection in the sorted via indices) recomputes only the
+weights of the samples of the segments it touches. The MJTF solve is the O(n) banded
+Cholesky of `planner.mj.fixed_times`; evaluating the reproduction is one gather and a
 6-term sum per sample. Pure numerics: no file I/O.
 
 Units: times in seconds, positions in metres, errors in metres (Euclidean distances).
@@ -50,6 +64,9 @@ MIN_TOLERANCE = 2e-3
 EXTENT_FRACTION = 0.01
 #: Largest number of one-sample moves of a via point after each insertion.
 MAX_SLIDE = 20
+#: Pruning slides the neighbours of a removed via point only when the removal alone
+#: leaves the max error within this multiple of the tolerance.
+RESCUE = 10.0
 #: End-condition modes.
 ENDS = ("recording", "rest")
 
@@ -421,8 +438,9 @@ def _adjust(fitter: _Fitter, positions, err: np.ndarray) -> np.ndarray:
 
 def _prune(fitter: _Fitter, tol: float) -> None:
     """Drops via points that the tolerance does not need: each interior via point in turn
-    is removed, its neighbours slid (`_adjust`), and the removal kept if the max error
-    stays within ``tol``; otherwise the via points are put back. Sweeps
+    is removed, its neighbours slid (`_adjust`; only when the removal alone leaves the max
+    error within `RESCUE` × ``tol``), and the removal kept if the max error stays within
+    ``tol``; otherwise the via points are put back. Sweeps
     until none goes."""
     changed = True
     while changed:
@@ -432,7 +450,10 @@ def _prune(fitter: _Fitter, tol: float) -> None:
             saved = list(fitter.via)
             j = fitter.via[k]
             fitter.remove(k)
-            if float(np.max(_adjust(fitter, (k - 1, k), fitter.solve()))) <= tol:
+            err = fitter.solve()
+            if float(np.max(err)) <= RESCUE * tol:
+                err = _adjust(fitter, (k - 1, k), err)
+            if float(np.max(err)) <= tol:
                 changed = True
                 continue
             for kk in (k - 1, k):  # slide the neighbours back, then restore the point
@@ -448,7 +469,8 @@ def _refine(t, x, via_times, via_points, start, end, tol):
     from planner.mj import mjto
 
     try:
-        traj = mjto(via_points, float(t[-1]), start=start, end=end, times=via_times)
+        traj = mjto(via_points, float(t[-1]), start=start, end=end, times=via_times,
+                    method="newton")
     except SolverError as exc:
         return False, f"failed: {exc}", None
     refined_times = np.array(traj.breaks)
