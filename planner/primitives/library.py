@@ -7,8 +7,9 @@ Layout of a library folder::
     LIBDIR/<name>.json      one primitive (see `primitive_to_dict` for the fields)
 
 Floats are written with ``repr`` precision, so a save/load round trip is bit for bit.
-Every file is written atomically (temporary file, then rename; the manifest last), so an
-interrupted save leaves the previous library readable. Loading is strict: an unknown
+A save writes every file to a temporary file in the folder first and renames them into
+place only when all are written (the manifest last), so a save that fails leaves the
+previous library as it was. Loading is strict: an unknown
 field, a missing one, a wrong shape or type, a non-finite value or a newer schema each
 raise an `InputError` naming the file, the field and what is allowed.
 """
@@ -25,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError, PlannerError
-from planner.primitives.primitive import KeyOrientations, Primitive, Source
+from planner.primitives.primitive import KeyOrientations, Primitive, Source, _valid_name
 
 SCHEMA = "planner.library"
 PRIMITIVE_SCHEMA = "planner.primitive"
@@ -77,8 +78,14 @@ def save_library(library: Mapping[str, Primitive], path, *, description: str = "
     removed after the new manifest is in place. Each key must equal its primitive's name.
     """
     path = Path(path)
+    if not isinstance(description, str):
+        raise InputError("must be a string", name="description",
+                         value=type(description).__name__)
     items = list(library.items())
     for key, prim in items:
+        if key == MANIFEST[:-5]:
+            raise InputError(f"{key!r} is reserved for the manifest file {MANIFEST}",
+                             name=f"library[{key!r}]", value=key)
         if not isinstance(prim, Primitive):
             raise InputError("must be a Primitive", name=f"library[{key!r}]",
                              value=type(prim).__name__)
@@ -87,30 +94,46 @@ def save_library(library: Mapping[str, Primitive], path, *, description: str = "
                              name=f"library[{key!r}]", value=prim.name)
     if path.exists() and not path.is_dir():
         raise InputError("exists and is not a folder", source=str(path))
-    path.mkdir(parents=True, exist_ok=True)
-    old = _manifest_names(path) if (path / MANIFEST).is_file() else []
-    for name, prim in items:
-        _write_json(path / f"{name}.json", primitive_to_dict(prim))
-    _write_json(path / MANIFEST, {"schema": SCHEMA, "version": VERSION,
+    texts = {f"{name}.json": _json_text(primitive_to_dict(prim)) for name, prim in items}
+    texts[MANIFEST] = _json_text({"schema": SCHEMA, "version": VERSION,
                                   "description": description,
                                   "primitives": [name for name, _ in items]})
+    path.mkdir(parents=True, exist_ok=True)
+    old = _manifest_names(path) if (path / MANIFEST).is_file() else []
+    # Every file goes to a temporary file first; only when all are on disk are they renamed
+    # into place, the manifest last. A failure before that leaves the previous library as
+    # it was; the renames themselves (same folder) do not fail in practice.
+    staged = []
+    try:
+        for file_name, text in texts.items():
+            staged.append((_stage(path, file_name, text), path / file_name))
+    except BaseException:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+        raise
+    for tmp, final in staged:
+        os.replace(tmp, final)
     for name in set(old) - {name for name, _ in items}:
         (path / f"{name}.json").unlink(missing_ok=True)
     return path
 
 
-def _write_json(path: Path, data) -> None:
-    text = json.dumps(data, indent=1, allow_nan=False) + "\n"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def _json_text(data) -> str:
+    return json.dumps(data, indent=1, allow_nan=False) + "\n"
+
+
+def _stage(folder: Path, file_name: str, text: str) -> Path:
+    """Writes ``text`` to a new temporary file in ``folder`` (flushed to disk)."""
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{file_name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    return Path(tmp)
 
 
 # ------------------------------------------------------------------------- reading
@@ -130,10 +153,18 @@ def _manifest_names(path: Path) -> list[str]:
     _check_fields(data, ("schema", "version", "description", "primitives"), file, "",
                   optional=("description",))
     _check_schema(data, SCHEMA, file)
+    if not isinstance(data.get("description", ""), str):
+        raise InputError("must be a string", name="description", value=data["description"],
+                         source=str(file))
     names = data["primitives"]
-    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+    if not isinstance(names, list):
         raise InputError("must be a list of primitive names", name="primitives",
                          value=names, source=str(file))
+    for i, n in enumerate(names):
+        if not isinstance(n, str) or not _valid_name(n) or n == MANIFEST[:-5]:
+            raise InputError("not a primitive name (letters, digits, '_', '-', '.'; not "
+                             f"{MANIFEST[:-5]!r})", name="primitives", index=i, value=n,
+                             source=str(file))
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
         raise InputError("names a primitive twice", name="primitives", value=dup,
@@ -147,15 +178,15 @@ def load_primitive(file, *, expected_name: str | None = None) -> Primitive:
     data = _read_json(file)
     _check_fields(data, _PRIMITIVE_FIELDS, file, "")
     _check_schema(data, PRIMITIVE_SCHEMA, file)
-    if data["units"] != _UNITS:
+    if not isinstance(data["units"], dict) or data["units"] != _UNITS:
         raise InputError("unsupported units", name="units", value=data["units"],
                          valid=json.dumps(_UNITS), source=str(file))
-    if expected_name is not None and data["name"] != expected_name:
-        raise InputError("differs from the file's name in the manifest", name="name",
-                         value=data["name"], valid=repr(expected_name), source=str(file))
     for key in ("name", "frame", "description"):
         if not isinstance(data[key], str):
             raise InputError("must be a string", name=key, value=data[key], source=str(file))
+    if expected_name is not None and data["name"] != expected_name:
+        raise InputError("differs from the file's name in the manifest", name="name",
+                         value=data["name"], valid=repr(expected_name), source=str(file))
     try:
         n = len(data["times"]) if isinstance(data["times"], list) else None
         times = _numbers(data["times"], (n,), "times", file)
@@ -200,7 +231,15 @@ def load_primitive(file, *, expected_name: str | None = None) -> Primitive:
     except InputError as exc:
         if exc.source:
             raise
-        raise InputError(str(exc), source=str(file)) from None
+        raise _in_file(exc, file) from None
+
+
+def _in_file(exc: InputError, file: Path) -> InputError:
+    """``exc`` (raised while validating a file's contents) with the file as its source;
+    name, index, value and valid are kept."""
+    err = InputError(str(exc), source=str(file))
+    err.name, err.index, err.value, err.valid = exc.name, exc.index, exc.value, exc.valid
+    return err
 
 
 def _read_json(file: Path):
@@ -208,15 +247,19 @@ def _read_json(file: Path):
         text = file.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror}", source=str(file)) from None
-
-    def bad_constant(name):
-        raise InputError("non-finite numbers are not allowed", value=name, source=str(file))
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text: {exc.reason} at byte {exc.start}",
+                         source=str(file)) from None
 
     try:
-        data = json.loads(text, parse_constant=bad_constant)
+        # NaN / Infinity literals parse to floats here; the field checks then reject them
+        # with the field's name.
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON: {exc.msg} at line {exc.lineno}, column "
                          f"{exc.colno}", source=str(file)) from None
+    except RecursionError:
+        raise InputError("nested too deeply", source=str(file)) from None
     if not isinstance(data, dict):
         raise InputError("must hold a JSON object", value=type(data).__name__,
                          source=str(file))

@@ -60,14 +60,24 @@ class Source:
     capped: bool = False
 
     def __post_init__(self):
-        if self.kind not in SOURCE_KINDS:
+        if not isinstance(self.kind, str) or self.kind not in SOURCE_KINDS:
             raise InputError("unknown source kind", name="source.kind", value=self.kind,
                              valid=", ".join(SOURCE_KINDS))
+        for name in ("file", "channel", "filter"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, str):
+                raise InputError("must be a string or None", name=f"source.{name}",
+                                 value=value)
+        if not isinstance(self.capped, (bool, np.bool_)):
+            raise InputError("must be a boolean", name="source.capped", value=self.capped)
+        object.__setattr__(self, "capped", bool(self.capped))
         for name in ("start", "end", "rate", "cutoff", "tolerance", "rms_error",
                      "max_error"):
             value = getattr(self, name)
             if value is None:
                 continue
+            if isinstance(value, (bool, np.bool_)):
+                raise InputError("not a number", name=f"source.{name}", value=value)
             try:
                 value = float(value)
             except (TypeError, ValueError):
@@ -99,7 +109,7 @@ class KeyOrientations:
     quaternions: np.ndarray
 
     def __post_init__(self):
-        t = float_array(self.times, "orientations.times")
+        t = float_array(self.times, "orientations.times").copy()
         q = float_array(self.quaternions, "orientations.quaternions")
         if t.ndim != 1 or t.size < 1:
             raise InputError("must be a non-empty 1-D array", name="orientations.times",
@@ -127,7 +137,7 @@ class KeyOrientations:
 
 
 def _point(value, name: str) -> np.ndarray:
-    arr = float_array(value, name)
+    arr = float_array(value, name).copy()  # never freeze (or alias) the caller's array
     if arr.shape != (3,):
         raise InputError("must be a 3-D point", name=name, value=arr.shape, valid="shape (3,)")
     finite(arr, name)
@@ -176,13 +186,15 @@ class Primitive:
         if not isinstance(self.name, str) or not _valid_name(self.name):
             raise InputError("must be a non-empty name of letters, digits, '_', '-', '.'",
                              name="name", value=self.name)
-        pts = float_array(self.points, "points")
+        # Copies: the arrays are made read-only, which must neither freeze the caller's
+        # arrays nor leave the primitive mutable through them.
+        pts = float_array(self.points, "points").copy()
         if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 2:
             raise InputError("must have shape (n, 3) with n >= 2", name="points",
                              value=pts.shape)
         finite(pts, "points")
         n = pts.shape[0]
-        t = float_array(self.times, "times")
+        t = float_array(self.times, "times").copy()
         if t.shape != (n,):
             raise InputError("must have one time per via point", name="times",
                              value=t.shape, valid=f"shape ({n},)")
@@ -214,13 +226,21 @@ class Primitive:
             c = c.copy()
             c.setflags(write=False)
             object.__setattr__(self, "contact", c)
-        if self.orientations is not None and not isinstance(self.orientations,
-                                                            KeyOrientations):
-            raise InputError("must be a KeyOrientations or None", name="orientations",
-                             value=type(self.orientations).__name__)
-        if self.frame not in FRAMES:
+        if self.orientations is not None:
+            if not isinstance(self.orientations, KeyOrientations):
+                raise InputError("must be a KeyOrientations or None", name="orientations",
+                                 value=type(self.orientations).__name__)
+            ot = self.orientations.times
+            if ot[0] < 0 or ot[-1] > t[-1]:
+                i = 0 if ot[0] < 0 else ot.size - 1
+                raise InputError("key time outside the primitive", name="orientations.times",
+                                 index=i, value=ot[i], valid=f"[0, {t[-1]:.9g}] s")
+        if not isinstance(self.frame, str) or self.frame not in FRAMES:
             raise InputError("unknown frame", name="frame", value=self.frame,
                              valid=", ".join(FRAMES))
+        if not isinstance(self.description, str):
+            raise InputError("must be a string", name="description",
+                             value=type(self.description).__name__)
         if not isinstance(self.source, Source):
             raise InputError("must be a Source", name="source",
                              value=type(self.source).__name__)
