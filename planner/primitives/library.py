@@ -17,7 +17,6 @@ raise an `InputError` naming the file, the field and what is allowed.
 from __future__ import annotations
 
 import json
-import math
 import os
 import tempfile
 from collections.abc import Mapping
@@ -181,9 +180,6 @@ def load_primitive(file, *, expected_name: str | None = None) -> Primitive:
     if not isinstance(data["units"], dict) or data["units"] != _UNITS:
         raise InputError("unsupported units", name="units", value=data["units"],
                          valid=json.dumps(_UNITS), source=str(file))
-    for key in ("name", "frame", "description"):
-        if not isinstance(data[key], str):
-            raise InputError("must be a string", name=key, value=data[key], source=str(file))
     if expected_name is not None and data["name"] != expected_name:
         raise InputError("differs from the file's name in the manifest", name="name",
                          value=data["name"], valid=repr(expected_name), source=str(file))
@@ -211,19 +207,7 @@ def load_primitive(file, *, expected_name: str | None = None) -> Primitive:
                                      "orientations.quaternions", file))
         src = data["source"]
         _check_fields(src, _SOURCE_FIELDS, file, "source.")
-        for key in _SOURCE_FIELDS:
-            value = src[key]
-            if key == "capped":
-                ok = isinstance(value, bool)
-            elif key in ("kind", "file", "channel", "filter"):
-                ok = value is None or isinstance(value, str)
-            else:
-                ok = value is None or (isinstance(value, (int, float))
-                                       and not isinstance(value, bool))
-            if not ok:
-                raise InputError("wrong type", name=f"source.{key}", value=value,
-                                 source=str(file))
-        source = Source(**src)
+        source = Source(**src)  # checks each field's type and range
         return Primitive(name=data["name"], times=times, points=points, start=start,
                          end=end, entry=entry, exit=exit_, anchor=anchor, contact=contact,
                          orientations=orientations, frame=data["frame"],
@@ -298,9 +282,7 @@ def _numbers(value, shape, name, file) -> np.ndarray:
         if depth == len(shape):
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 raise InputError("must be a number", name=name, value=v, source=str(file))
-            if not math.isfinite(v):
-                raise InputError("must be finite", name=name, value=v, source=str(file))
-            return
+            return  # finiteness: checked (with the index) by Primitive / KeyOrientations
         if not isinstance(v, list):
             raise InputError("wrong shape", name=name, valid=_shape_text(shape),
                              source=str(file))

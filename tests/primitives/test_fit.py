@@ -269,6 +269,24 @@ def test_bad_inputs_are_named(kwargs, field):
     assert info.value.name == field
 
 
+@pytest.mark.parametrize("times, samples, message", [
+    (GOOD_T[:1], GOOD_X[:1], "at least two samples"),
+    (_with(-1, np.nan, GOOD_T), GOOD_X, "finite"),
+    (_with(-1, np.inf, GOOD_T), GOOD_X, "finite"),
+], ids=["one-sample", "last-time-nan", "last-time-inf"])
+def test_bad_times_say_why(times, samples, message):
+    with pytest.raises(InputError, match=message) as info:
+        fit_recording(times, samples, name="x")
+    assert info.value.name == "times"
+
+
+def test_bad_name_refused_before_fitting():
+    calls = []
+    with pytest.raises(InputError) as info:
+        fit_recording(GOOD_T, GOOD_X, name="a/b", progress=lambda i, e: calls.append(i))
+    assert info.value.name == "name" and calls == []
+
+
 def test_nan_sample_error_names_the_index():
     with pytest.raises(InputError) as info:
         fit_recording(GOOD_T, _with((6, 2), np.nan, GOOD_X), name="x")
