@@ -26,10 +26,14 @@ reproduction still meets the tolerance against the samples at their recorded tim
 MJTO minimizes jerk, not the distance to the recording, so for real recordings it is
 usually rejected; `FitResult.refinement` says what happened.
 
-End conditions: by default (``ends="recording"``) the velocity and acceleration at the
-first and last via points are the least-squares best for the samples, re-estimated at
-every solve: the MJTF trajectory is linear in them, so their four unit responses are four
-extra right-hand sides of the same banded solve. ``ends="rest"`` imposes zero velocity
+End conditions: by default (``ends="recording"``) the recording's own velocity and
+acceleration at its first and last samples. While via points are added they are
+estimated by a least-squares cubic over `END_WINDOW` s at each end; once the tolerance is
+met they become the least-squares best for all the samples (kept only if the tolerance
+still holds), re-estimated at every solve of the pruning: the MJTF trajectory is linear
+in them, so their four unit responses are four extra right-hand sides of the same banded
+solve. (Fitting them from the start is unstable: with few via points the best end
+conditions are extreme and the farthest sample stays far.) ``ends="rest"`` imposes zero velocity
 and acceleration (for recordings cut at rest). Either way the via points include the two
 end samples, and the error guarantee is measured against every sample.
 
@@ -62,7 +66,11 @@ from planner.primitives.primitive import Primitive, Source, _valid_name
 MIN_TOLERANCE = 2e-3
 #: Default tolerance as a fraction of the motion's extent (its bounding box's largest side).
 EXTENT_FRACTION = 0.01
-#: Largest number of one-sample moves of a via point after each insertion.
+#: Window over which the end velocity and acceleration are first estimated, seconds.
+END_WINDOW = 0.15
+#: Fewest samples in that window (when the recording has them).
+END_MIN_SAMPLES = 6
+#: Most one-sample moves of one via point per slide (`_adjust`).
 MAX_SLIDE = 20
 #: Pruning slides the neighbours of a removed via point only when the removal alone
 #: leaves the max error within this multiple of the tolerance.
@@ -172,7 +180,9 @@ def fit_recording(
                          value=type(progress).__name__)
 
     t = t - t[0]
-    fitter = _Fitter(t, x, fit_ends=ends == "recording")
+    fitter = _Fitter(t, x, fit_ends=False)
+    if ends == "recording":
+        fitter.start, fitter.end = _end_conditions(t, x)
     history = []
     err = fitter.solve()
     while True:
@@ -187,6 +197,14 @@ def fit_recording(
         err = _adjust(fitter, (k - 1, k, k + 1), fitter.solve())
     capped = max_err > tol
     if not capped:
+        if ends == "recording":
+            # Now that the end segments are short, the least-squares end conditions are
+            # well determined; keep them if the tolerance still holds.
+            estimate = fitter.start, fitter.end
+            fitter.fit_ends = True
+            if float(np.max(fitter.solve())) > tol:
+                fitter.fit_ends = False
+                fitter.start, fitter.end = estimate
         _prune(fitter, tol)
     # One solve of the final via points: rejected trials of `_prune` leave the fitted end
     # conditions of the trial behind.
@@ -273,6 +291,27 @@ def _check_cap(max_via_points) -> int:
 def _rest():
     return (np.zeros(3), np.zeros(3))
 
+
+
+def _end_conditions(t, x):
+    """(velocity, acceleration) at the first and the last sample, from a least-squares
+    polynomial (cubic when there are enough samples) over `END_WINDOW` s (at least
+    `END_MIN_SAMPLES` samples) at each end."""
+    n = t.size
+    dt = float(np.median(np.diff(t)))
+    w = min(n, max(END_MIN_SAMPLES, int(round(END_WINDOW / dt)) + 1))
+    degree = min(3, w - 1)
+    return (_local_derivatives(t[:w], x[:w], t[0], degree),
+            _local_derivatives(t[-w:], x[-w:], t[-1], degree))
+
+
+def _local_derivatives(t, x, at, degree):
+    span = float(t[-1] - t[0])
+    u = (t - at) / span
+    coeffs = np.polynomial.polynomial.polyfit(u, x, degree)  # (degree+1, 3) in u
+    velocity = coeffs[1] / span
+    acceleration = (2.0 * coeffs[2] / span**2) if degree >= 2 else np.zeros(3)
+    return (velocity, acceleration)
 
 
 # ------------------------------------------------------------------- incremental fit
@@ -408,9 +447,10 @@ _UNIT_END = (np.array([0.0, 0, 0, 0, 0, 1, 0]), np.array([0.0, 0, 0, 0, 0, 0, 1]
 
 def _adjust(fitter: _Fitter, positions, err: np.ndarray) -> np.ndarray:
     """Slides the interior via points at ``positions`` along the recording, one sample at
-    a time, while the sum of squared errors decreases (Wada & Kawato's via-time search,
-    on the sample grid: a via point's position is the recording at its time). ``err``:
-    the distances of the current configuration; returns those of the accepted one."""
+    a time (at most `MAX_SLIDE`), while the sum of squared errors decreases (Wada &
+    Kawato's via-time search, on the sample grid: a via point's position is the recording
+    at its time). ``err``: the distances of the current configuration; returns those of
+    the accepted one."""
     sse = float(err @ err)
     last = len(fitter.via) - 1
     for k in positions:
