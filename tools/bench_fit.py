@@ -92,6 +92,12 @@ def naive_fitter_class():
             err[via] = 0.0
             return err
 
+        def local(self, lo, hi):
+            via = np.asarray(self.via)
+            rep = mjtf(self.t[via], self.x[via], start=self.start,
+                       end=self.end).eval(self.t)
+            return np.linalg.norm(rep - self.x, axis=1)[lo:hi]
+
     return NaiveFitter
 
 

@@ -70,6 +70,9 @@ EXTENT_FRACTION = 0.01
 END_WINDOW = 0.15
 #: Fewest samples in that window (when the recording has them).
 END_MIN_SAMPLES = 6
+#: Via points either side of a trial move whose samples score it: the influence of a via
+#: point on a quintic spline decays by about 0.43 per knot, so outside 8 it is < 1e-3.
+WINDOW = 8
 #: Most one-sample moves of one via point per slide (`_adjust`).
 MAX_SLIDE = 20
 #: Pruning slides the neighbours of a removed via point only when the removal alone
@@ -194,7 +197,8 @@ def fit_recording(
         if max_err <= tol or len(fitter.via) >= min(cap, t.size):
             break
         k = fitter.insert(worst)
-        err = _adjust(fitter, (k - 1, k, k + 1), fitter.solve())
+        _adjust(fitter, (k - 1, k, k + 1))
+        err = fitter.solve()
     capped = max_err > tol
     if not capped:
         if ends == "recording":
@@ -402,6 +406,25 @@ class _Fitter:
         return err
 
 
+    def window(self, k: int) -> tuple[int, int]:
+        """Sample range [lo, hi) from via point k - `WINDOW` to via point k + `WINDOW`."""
+        lo = self.via[max(0, k - WINDOW)]
+        return lo, self.via[min(len(self.via) - 1, k + WINDOW)] + 1
+
+    def local(self, lo: int, hi: int) -> np.ndarray:
+        """Distances at samples lo..hi-1, metres, with the end conditions of the last
+        `solve` held: the banded solve is over all via points (O(n)), the evaluation only
+        over these samples. With ``fit_ends`` (end conditions re-estimated at every
+        solve) this is a full `solve`, sliced."""
+        if self.fit_ends:
+            return self.solve()[lo:hi]
+        via = np.asarray(self.via)
+        h = np.diff(self.t[via])
+        y = _states(h, _solve_hard(h, self.x[via], self.start, self.end))
+        rep = np.einsum("nc,ncd->nd", self.basis[lo:hi], y[self.seg[lo:hi]])
+        return _distances(rep, self.x[lo:hi])
+
+
 def _states(h: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Segment-major normalized end states with absolute positions, shape (n-1, 6, d):
     (p0, h·v0, h²·a0, p1, h·v1, h²·a1), so that a sample's value is one gather of 6·d
@@ -445,17 +468,19 @@ _UNIT_START = (np.array([0.0, 0, 0, 1, 0, 0, 0]), np.array([0.0, 0, 0, 0, 1, 0, 
 _UNIT_END = (np.array([0.0, 0, 0, 0, 0, 1, 0]), np.array([0.0, 0, 0, 0, 0, 0, 1]))
 
 
-def _adjust(fitter: _Fitter, positions, err: np.ndarray) -> np.ndarray:
+def _adjust(fitter: _Fitter, positions) -> None:
     """Slides the interior via points at ``positions`` along the recording, one sample at
-    a time (at most `MAX_SLIDE`), while the sum of squared errors decreases (Wada &
+    a time (at most `MAX_SLIDE`), while the squared error near them decreases (Wada &
     Kawato's via-time search, on the sample grid: a via point's position is the recording
-    at its time). ``err``: the distances of the current configuration; returns those of
-    the accepted one."""
-    sse = float(err @ err)
-    last = len(fitter.via) - 1
+    at its time). Trials are scored on the samples within `WINDOW` via points either side
+    (`_Fitter.local`), with the end conditions held; the caller solves the result in
+    full."""
     for k in positions:
-        if not 0 < k < last:
+        if not 0 < k < len(fitter.via) - 1:
             continue
+        lo, hi = fitter.window(k)
+        err = fitter.local(lo, hi)
+        sse = float(err @ err)
         for step in (1, -1):
             moved = False
             for _ in range(MAX_SLIDE):
@@ -464,24 +489,23 @@ def _adjust(fitter: _Fitter, positions, err: np.ndarray) -> np.ndarray:
                     break
                 old = fitter.via[k]
                 fitter.move(k, j)
-                trial = fitter.solve()
-                trial_sse = float(trial @ trial)
-                if trial_sse < sse:
-                    err, sse, moved = trial, trial_sse, True
+                err = fitter.local(lo, hi)
+                trial = float(err @ err)
+                if trial < sse:
+                    sse, moved = trial, True
                 else:
                     fitter.move(k, old)
                     break
             if moved:
                 break
-    return err
 
 
 def _prune(fitter: _Fitter, tol: float) -> None:
     """Drops via points that the tolerance does not need: each interior via point in turn
-    is removed, its neighbours slid (`_adjust`; only when the removal alone leaves the max
-    error within `RESCUE` × ``tol``), and the removal kept if the max error stays within
-    ``tol``; otherwise the via points are put back. Sweeps
-    until none goes."""
+    is removed, its neighbours slid (`_adjust`; only when the removal alone leaves the
+    max error near it within `RESCUE` × ``tol``), and the removal kept if the max error
+    over all samples (a full solve) stays within ``tol``; otherwise the via points are
+    put back. Sweeps until none goes."""
     changed = True
     while changed:
         changed = False
@@ -489,11 +513,13 @@ def _prune(fitter: _Fitter, tol: float) -> None:
         while k < len(fitter.via) - 1:
             saved = list(fitter.via)
             j = fitter.via[k]
+            lo, hi = fitter.window(k)
             fitter.remove(k)
-            err = fitter.solve()
-            if float(np.max(err)) <= RESCUE * tol:
-                err = _adjust(fitter, (k - 1, k), err)
-            if float(np.max(err)) <= tol:
+            near = float(np.max(fitter.local(lo, hi)))
+            if near <= RESCUE * tol:
+                _adjust(fitter, (k - 1, k))
+                near = float(np.max(fitter.local(lo, hi)))
+            if near <= tol and float(np.max(fitter.solve())) <= tol:
                 changed = True
                 continue
             for kk in (k - 1, k):  # slide the neighbours back, then restore the point
