@@ -93,6 +93,8 @@ def naive_fitter_class():
             return err
 
         def local(self, lo, hi):
+            if self.fit_ends:
+                return self.solve()[lo:hi]
             via = np.asarray(self.via)
             rep = mjtf(self.t[via], self.x[via], start=self.start,
                        end=self.end).eval(self.t)

@@ -71,8 +71,9 @@ END_WINDOW = 0.15
 #: Fewest samples in that window (when the recording has them).
 END_MIN_SAMPLES = 6
 #: Via points either side of a trial move whose samples score it: the influence of a via
-#: point on a quintic spline decays by about 0.43 per knot, so outside 8 it is < 1e-3.
-WINDOW = 8
+#: point on a quintic spline decays by about 0.43 per knot (to ~3 % beyond 4). Wider
+#: windows were slower and no better in tools/bench_fit.py and the planted-via tests.
+WINDOW = 4
 #: Most one-sample moves of one via point per slide (`_adjust`).
 MAX_SLIDE = 20
 #: Pruning slides the neighbours of a removed via point only when the removal alone
@@ -203,15 +204,10 @@ def fit_recording(
     if not capped:
         if ends == "recording":
             # Now that the end segments are short, the least-squares end conditions are
-            # well determined; keep them if the tolerance still holds.
-            estimate = fitter.start, fitter.end
-            fitter.fit_ends = True
-            if float(np.max(fitter.solve())) > tol:
-                fitter.fit_ends = False
-                fitter.start, fitter.end = estimate
-        _prune(fitter, tol)
-    # One solve of the final via points: rejected trials of `_prune` leave the fitted end
-    # conditions of the trial behind.
+            # well determined: keep them if the tolerance still holds (and refit them
+            # after every via point the pruning drops).
+            _refit_ends(fitter, tol)
+        _prune(fitter, tol, refit_ends=ends == "recording")
     max_err = float(np.max(fitter.solve()))
     via = np.array(fitter.via, dtype=int)
     start, end = fitter.start, fitter.end
@@ -468,6 +464,16 @@ _UNIT_START = (np.array([0.0, 0, 0, 1, 0, 0, 0]), np.array([0.0, 0, 0, 0, 1, 0, 
 _UNIT_END = (np.array([0.0, 0, 0, 0, 0, 1, 0]), np.array([0.0, 0, 0, 0, 0, 0, 1]))
 
 
+def _refit_ends(fitter: _Fitter, tol: float) -> None:
+    """Replaces the end conditions by the least-squares best for all the samples if the
+    max error then still meets ``tol``; otherwise keeps the current ones."""
+    held = fitter.start, fitter.end
+    fitter.fit_ends = True
+    if float(np.max(fitter.solve())) > tol:
+        fitter.start, fitter.end = held
+    fitter.fit_ends = False
+
+
 def _adjust(fitter: _Fitter, positions) -> None:
     """Slides the interior via points at ``positions`` along the recording, one sample at
     a time (at most `MAX_SLIDE`), while the squared error near them decreases (Wada &
@@ -500,12 +506,13 @@ def _adjust(fitter: _Fitter, positions) -> None:
                 break
 
 
-def _prune(fitter: _Fitter, tol: float) -> None:
+def _prune(fitter: _Fitter, tol: float, *, refit_ends: bool = False) -> None:
     """Drops via points that the tolerance does not need: each interior via point in turn
     is removed, its neighbours slid (`_adjust`; only when the removal alone leaves the
     max error near it within `RESCUE` × ``tol``), and the removal kept if the max error
     over all samples (a full solve) stays within ``tol``; otherwise the via points are
-    put back. Sweeps until none goes."""
+    put back. With ``refit_ends`` the end conditions are refitted (`_refit_ends`) after
+    every removal kept. Sweeps until none goes."""
     changed = True
     while changed:
         changed = False
@@ -521,6 +528,8 @@ def _prune(fitter: _Fitter, tol: float) -> None:
                 near = float(np.max(fitter.local(lo, hi)))
             if near <= tol and float(np.max(fitter.solve())) <= tol:
                 changed = True
+                if refit_ends:
+                    _refit_ends(fitter, tol)
                 continue
             for kk in (k - 1, k):  # slide the neighbours back, then restore the point
                 want = saved[kk if kk < k else kk + 1]
