@@ -188,25 +188,29 @@ def fit_recording(
     if ends == "recording":
         fitter.start, fitter.end = _end_conditions(t, x)
     history = []
-    err = fitter.solve()
-    while True:
-        worst = int(np.argmax(err))
-        max_err = float(err[worst])
-        history.append(max_err)
+
+    def report(max_error: float) -> None:
+        history.append(max_error)
         if progress is not None:
-            progress(len(history), max_err)
-        if max_err <= tol or len(fitter.via) >= min(cap, t.size):
-            break
-        k = fitter.insert(worst)
-        _adjust(fitter, (k - 1, k, k + 1))
-        err = fitter.solve()
-    capped = max_err > tol
+            progress(len(history), max_error)
+
+    limit = min(cap, t.size)
+    capped = _grow(fitter, tol, limit, report) > tol
     if not capped:
         if ends == "recording":
             # Now that the end segments are short, the least-squares end conditions are
-            # well determined: keep them if the tolerance still holds (and refit them
-            # after every via point the pruning drops).
-            _refit_ends(fitter, tol)
+            # well determined. Held from here on (and refitted after every via point the
+            # pruning drops); should they break the tolerance, via points are added with
+            # them, unless that hits the cap: then back to the estimated ones.
+            kept = list(fitter.via), fitter.start, fitter.end
+            fitter.fit_ends = True
+            worst = float(np.max(fitter.solve()))
+            fitter.fit_ends = False
+            if worst > tol and _grow(fitter, tol, limit, report) > tol:
+                fitter = _Fitter(t, x, fit_ends=False)
+                for j in kept[0][1:-1]:
+                    fitter.insert(j)
+                fitter.start, fitter.end = kept[1], kept[2]
         _prune(fitter, tol, refit_ends=ends == "recording")
     max_err = float(np.max(fitter.solve()))
     via = np.array(fitter.via, dtype=int)
@@ -464,6 +468,22 @@ _UNIT_START = (np.array([0.0, 0, 0, 1, 0, 0, 0]), np.array([0.0, 0, 0, 0, 1, 0, 
 _UNIT_END = (np.array([0.0, 0, 0, 0, 0, 1, 0]), np.array([0.0, 0, 0, 0, 0, 0, 1]))
 
 
+def _grow(fitter: _Fitter, tol: float, limit: int, report) -> float:
+    """The Wada–Kawato loop: adds the farthest sample as a via point (and slides it and
+    its neighbours, `_adjust`) until the max error meets ``tol`` or there are ``limit``
+    via points. Calls ``report(max_error)`` after each solve; returns the max error."""
+    err = fitter.solve()
+    while True:
+        worst = int(np.argmax(err))
+        max_err = float(err[worst])
+        report(max_err)
+        if max_err <= tol or len(fitter.via) >= limit:
+            return max_err
+        k = fitter.insert(worst)
+        _adjust(fitter, (k - 1, k, k + 1))
+        err = fitter.solve()
+
+
 def _refit_ends(fitter: _Fitter, tol: float) -> None:
     """Replaces the end conditions by the least-squares best for all the samples if the
     max error then still meets ``tol``; otherwise keeps the current ones."""
@@ -512,25 +532,34 @@ def _prune(fitter: _Fitter, tol: float, *, refit_ends: bool = False) -> None:
     max error near it within `RESCUE` × ``tol``), and the removal kept if the max error
     over all samples (a full solve) stays within ``tol``; otherwise the via points are
     put back. With ``refit_ends`` the end conditions are refitted (`_refit_ends`) after
-    every removal kept. Sweeps until none goes."""
+    every removal kept, and within the trials of the `WINDOW` via points nearest each
+    end. Sweeps until none goes."""
     changed = True
     while changed:
         changed = False
         k = 1
         while k < len(fitter.via) - 1:
             saved = list(fitter.via)
+            held = fitter.start, fitter.end
             j = fitter.via[k]
             lo, hi = fitter.window(k)
+            # Near an end the end conditions move with the via points: refit them in the
+            # trial (a full solve each), or a cluster of via points that compensates for
+            # poor end conditions could never go.
+            fitter.fit_ends = refit_ends and not WINDOW < k < len(fitter.via) - 1 - WINDOW
             fitter.remove(k)
             near = float(np.max(fitter.local(lo, hi)))
             if near <= RESCUE * tol:
                 _adjust(fitter, (k - 1, k))
                 near = float(np.max(fitter.local(lo, hi)))
-            if near <= tol and float(np.max(fitter.solve())) <= tol:
+            kept = near <= tol and float(np.max(fitter.solve())) <= tol
+            fitter.fit_ends = False
+            if kept:
                 changed = True
                 if refit_ends:
                     _refit_ends(fitter, tol)
                 continue
+            fitter.start, fitter.end = held
             for kk in (k - 1, k):  # slide the neighbours back, then restore the point
                 want = saved[kk if kk < k else kk + 1]
                 if 0 < kk < len(fitter.via) - 1 and fitter.via[kk] != want:
