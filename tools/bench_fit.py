@@ -126,7 +126,7 @@ def run_case(label: str, times, samples, *, cap: int, naive: bool) -> None:
     full_seconds, full = timed(lambda: fit_recording(times, samples, name="bench",
                                                      max_via_points=cap), 1)
     print(f"{label:<26} N={times.size:5d}  via={res.via_indices.size:4d}  "
-          f"solves={res.iterations:4d} it  tol={res.tolerance * 1e3:6.2f} mm  "
+          f"iterations={res.iterations:4d}  tol={res.tolerance * 1e3:6.2f} mm  "
           f"max={res.max_error * 1e3:6.2f} mm  rms={res.rms_error * 1e3:5.2f} mm  "
           f"capped={str(res.capped):5}  fit={seconds:7.3f} s  "
           f"+MJTO={full_seconds:7.3f} s ({full.refinement.split(':')[0]})")

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -117,8 +118,16 @@ def save_library(library: Mapping[str, Primitive], path, *, description: str = "
     return path
 
 
+#: An innermost JSON list of numbers/booleans/null as `json.dumps(indent=1)` writes it:
+#: one item per line. A newline right after ``[`` cannot occur inside a JSON string.
+_SCALAR = r"(?:-?[0-9][0-9.eE+-]*|true|false|null)"
+_FLAT_LIST = re.compile(r"\[\n\s*(" + _SCALAR + r"(?:,\n\s*" + _SCALAR + r")*)\n\s*\]")
+
+
 def _json_text(data) -> str:
-    return json.dumps(data, indent=1, allow_nan=False) + "\n"
+    """Indented JSON with each innermost list of numbers on one line (a point per line)."""
+    text = json.dumps(data, indent=1, allow_nan=False)
+    return _FLAT_LIST.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text) + "\n"
 
 
 def _stage(folder: Path, file_name: str, text: str) -> Path:

@@ -41,7 +41,7 @@ def full_primitive(name="a", rng=None) -> Primitive:
         entry=rng.normal(size=3), exit=rng.normal(size=3), anchor=[AWKWARD[6], 0.0, -0.0],
         contact=np.array([True, False, True, True, False]),
         orientations=KeyOrientations(times=[0.0, times[2], times[-1]], quaternions=q),
-        frame="writing_plane", description="a test primitive — ünïcode",
+        frame="writing_plane", description="a test primitive — ünïcode [\n 1,\n 2\n]",
         source=Source(kind="mocap", file="rec.c3d", channel="RFIN", start=1.25, end=3.5,
                       rate=100.0, filter="butterworth order 4, zero-phase", cutoff=6.0,
                       tolerance=0.002, rms_error=0.0005, max_error=0.0019, capped=True),
@@ -95,6 +95,14 @@ def test_round_trip_is_bit_for_bit(tmp_path):
     before = {f.name: f.read_bytes() for f in path.iterdir()}
     save_library(loaded, path)
     assert {f.name: f.read_bytes() for f in path.iterdir()} == before
+
+
+def test_files_are_readable_a_point_per_line(lib_dir):
+    lines = (lib_dir / "a.json").read_text(encoding="utf-8").splitlines()
+    start = lines.index(' "points": [')
+    rows = [json.loads(line.strip().rstrip(",")) for line in lines[start + 1:start + 7]]
+    assert [len(r) for r in rows] == [3] * 6
+    assert ' "contact": [true, false, true, true, false],' in lines
 
 
 def test_round_trip_of_the_awkward_floats(tmp_path):
