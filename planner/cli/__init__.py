@@ -46,9 +46,11 @@ def main():
 
 
 def _register() -> None:
-    from planner.cli import trajectory
+    from planner.cli import build, check, trajectory
 
     main.add_command(trajectory.command)
+    main.add_command(check.command)
+    main.add_command(build.command)
 
 
 _register()

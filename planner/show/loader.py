@@ -417,7 +417,8 @@ class _Context:
         self.check_outputs(show.outputs)
         return dataclasses.replace(
             show, robot=robot, libraries=types.MappingProxyType(libraries),
-            primitives=types.MappingProxyType(primitives), file=str(self.path.resolve()))
+            primitives=types.MappingProxyType(primitives), file=str(self.path),
+            lines=types.MappingProxyType(dict(self.lines)))
 
     def resolve_robot(self, robot: str) -> str:
         if robot in schema.ROBOTS:
@@ -464,8 +465,8 @@ class _Context:
                 self.error("give exactly one of 'primitive' and 'text'", key=key,
                            valid="primitive: library/name, or text: \"...\"")
             elif item.primitive is not None:
-                for extra in ("library", "height", "spacing"):
-                    if getattr(item, extra) is not None:
+                for extra in ("library", "height", "spacing", "space"):
+                    if f"{key}.{extra}" in self.present:
                         self.error(f"'{extra}' applies to text items only",
                                    key=f"{key}.{extra}", value=getattr(item, extra))
                 if libraries_ok:

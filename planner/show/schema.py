@@ -313,7 +313,7 @@ class TransitionSpec:
                                "(Eq. 4.1–4.2)", choices=TRANSITION_MODES)
     alpha: float = setting(0.98, doc="weight α of the optimized transition's criterion "
                            "(Eq. 4.2); only with mode 'optimized'", low=0.0, high=1.0,
-                           low_open=True, high_open=True)
+                           low_open=True)
 
     def duration(self, tempo: float | None) -> float | None:
         """The imposed duration in seconds (``None`` when not imposed)."""
@@ -337,9 +337,10 @@ class SequenceItem:
     height: float | None = setting(None, doc="letter height for text (default: the "
                                    "library's own size)", unit="m", low=0.0, high=1.0,
                                    low_open=True)
-    spacing: float | None = setting(None, doc="extra gap between letters for text "
-                                    "(default: the composer's)", unit="m", low=-0.5,
-                                    high=0.5)
+    spacing: float = setting(0.0, doc="extra gap after each letter for text", unit="m",
+                             low=0.0, high=0.5)
+    space: float | None = setting(None, doc="advance of a space for text (default: half "
+                                  "the letter height)", unit="m", low=0.0, high=1.0)
     label: str = setting("", doc="a name for messages and via_points.csv (default: the "
                          "primitive or the text)")
     place: Place = setting(factory=Place, doc="where the item goes in W")
@@ -353,10 +354,11 @@ class Variability:
     """Random, seeded perturbation of the via points and times, so that repetitions
     differ as a person's do (§1.2, §8.1)."""
 
-    points: float = setting(0.0, doc="standard deviation of the via points' displacement",
-                            unit="m", low=0.0, high=0.1)
-    times: float = setting(0.0, doc="standard deviation of the via durations, as a "
-                           "fraction of each", low=0.0, high=0.5, high_open=True)
+    points: float = setting(0.0, doc="radius of the ball each via point moves within "
+                            "(uniformly)", unit="m", low=0.0, high=0.1)
+    times: float = setting(0.0, doc="relative variation of each via duration (a factor "
+                           "uniform in 1 ± times; each item's duration is kept)", low=0.0,
+                           high=0.5, high_open=True)
     seed: int = setting(0, doc="random seed (same seed, same show)", low=0, high=2**32 - 1)
 
 
@@ -364,7 +366,8 @@ class Variability:
 class Solve:
     """Solver options."""
 
-    mjto: str = setting("snopt", doc="the MJTO solver (method 'mjto')", choices=MJTO_METHODS)
+    mjto: str = setting("newton", doc="the MJTO solver (method 'mjto'; see "
+                        "planner.mj.mjto)", choices=MJTO_METHODS)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -416,12 +419,24 @@ class Show:
                                               "repetitions, or none")
     solve: Solve = setting(factory=Solve, doc="solver options")
     outputs: Outputs = setting(factory=Outputs, doc="what the build writes")
-    #: The show file this was loaded from (absolute), or ``None``; not a key of the file.
+    #: The show file this was loaded from (as given), or ``None``; not a key of the file.
     file: str | None = field(default=None, metadata={"schema": False})
     #: The loaded libraries: name → (primitive name → Primitive); not a key of the file.
     primitives: Mapping[str, Mapping[str, Any]] = field(
         default_factory=lambda: MappingProxyType({}), metadata={"schema": False},
         repr=False, compare=False)
+    #: Line of each key path's value in the file (for later stages' messages).
+    lines: Mapping[str, int] = field(default_factory=lambda: MappingProxyType({}),
+                                     metadata={"schema": False}, repr=False, compare=False)
+
+    def line(self, key: str) -> int | None:
+        """The line of ``key`` (or of its nearest enclosing key) in the file, or ``None``."""
+        while key:
+            if key in self.lines:
+                return self.lines[key]
+            cut = max(key.rfind("."), key.rfind("["))
+            key = key[:cut] if cut > 0 else ""
+        return None
 
     @property
     def program_name(self) -> str:

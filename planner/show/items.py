@@ -1,0 +1,107 @@
+"""From a loaded `Show` to what `planner.compose` composes: items, transitions, placements.
+
+A text item becomes one item per letter (`planner.compose.expand_text` lays the letters
+on a baseline at W's origin), each letter's placement then carried by the item's own
+``place``: a letter placed by (t_i, R_i, s_i) and an item placed by (t, R, s) give
+(t + s·R·t_i, R·R_i, s·s_i), so the whole word moves, turns and scales as one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.errors import InputError
+from planner.show.loader import ShowFileError
+from planner.show.schema import Show, TransitionSpec
+
+
+@dataclass(frozen=True)
+class ShowItems:
+    """The composer's items of a show.
+
+    Attributes:
+        items: the `planner.compose.Item` list, in order.
+        sequence_index: for each item, the index of the show's sequence item it came from.
+    """
+
+    items: tuple
+    sequence_index: tuple[int, ...]
+
+    def placed_points(self, k: int) -> np.ndarray:
+        """Item k's via points placed in W, (n, 3) m."""
+        item = self.items[k]
+        return item.placement.points(item.primitive, item.primitive.points)
+
+
+def transition(spec: TransitionSpec | None, tempo: float | None):
+    """The `planner.compose.Transition` of a show transition (``None`` stays ``None``:
+    the method decides)."""
+    from planner.compose import Transition
+
+    if spec is None:
+        return None
+    duration = spec.duration(tempo)
+    if duration is not None:
+        return Transition(mode="fixed", duration=duration)
+    return Transition(mode=spec.mode, alpha=spec.alpha)
+
+
+def show_items(show: Show) -> ShowItems:
+    """The composer's items of ``show`` (its libraries already loaded by `load_show`).
+
+    Raises:
+        InputError: a letter or primitive the composer refuses, named by its key path
+            and the show file's name.
+    """
+    from planner.compose import Item, Placement, expand_text
+
+    items, index = [], []
+    for i, entry in enumerate(show.sequence):
+        place = entry.place
+        R = place.R_WP
+        t = np.asarray(place.translation, dtype=float)
+        tr = transition(entry.transition, show.tempo) if i > 0 else None
+        if entry.primitive is not None:
+            lib, _, name = entry.primitive.partition("/")
+            prim = show.primitives[lib][name]
+            items.append(Item(primitive=prim, placement=Placement(
+                translation=t, rotation=R, scale=place.scale, time_scale=place.time_scale),
+                transition=tr, label=entry.label or entry.primitive))
+            index.append(i)
+            continue
+        lib = entry.library or next(iter(show.libraries))
+        try:
+            letters = expand_text(entry.text, show.primitives[lib], height=entry.height,
+                                  spacing=entry.spacing, space=entry.space)
+        except InputError as exc:
+            key = f"sequence[{i}].text"
+            raise ShowFileError(f"the letters do not compose: {exc}", file=show.file,
+                                line=show.line(key), key=key) from None
+        for j, letter in enumerate(letters):
+            p = letter.placement
+            placement = Placement(translation=t + place.scale * (R @ p.translation),
+                                  rotation=R @ p.rotation, scale=place.scale * p.scale,
+                                  time_scale=place.time_scale * p.time_scale)
+            label = f"{entry.label}:{letter.label}" if entry.label else letter.label
+            items.append(Item(primitive=letter.primitive, placement=placement,
+                              transition=tr if j == 0 else letter.transition, label=label))
+            index.append(i)
+    return ShowItems(items=tuple(items), sequence_index=tuple(index))
+
+
+def compose_show(show: Show, items: ShowItems | None = None, *, method: str | None = None):
+    """Compose the show (in W) with its method (or ``method``): a
+    `planner.compose.Composition`."""
+    from planner.compose import Variability, compose
+
+    items = show_items(show) if items is None else items
+    variability = None
+    seed = None
+    if show.variability is not None:
+        variability = Variability(points=show.variability.points,
+                                  times=show.variability.times)
+        seed = show.variability.seed
+    return compose(list(items.items), method=method or show.method,
+                   variability=variability, seed=seed, mjto_method=show.solve.mjto)
