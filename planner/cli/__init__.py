@@ -46,9 +46,10 @@ def main():
 
 
 def _register() -> None:
-    from planner.cli import build, check, trajectory
+    from planner.cli import build, check, letters, trajectory
 
     main.add_command(trajectory.command)
+    main.add_command(letters.group)
     main.add_command(check.command)
     main.add_command(build.command)
 
