@@ -68,10 +68,10 @@ class Spec:
     pattern: str | None = None
     path: bool = False
 
-    def allowed(self) -> str:
+    def allowed(self, *, unit: bool = True, length: bool = True) -> str:
         """The allowed values in words, e.g. ``"> 0 and ≤ 600 s"`` (empty if anything)."""
         parts = []
-        unit = f" {self.unit}" if self.unit else ""
+        unit = f" {self.unit}" if self.unit and unit else ""
         if self.choices is not None:
             parts.append("one of " + ", ".join(repr(c) for c in self.choices))
         if self.low is not None and self.high is not None:
@@ -84,7 +84,7 @@ class Spec:
             parts.append(f"{'<' if self.high_open else '≤'} {_num(self.high)}{unit}")
         if self.pattern is not None:
             parts.append(f"matching {self.pattern}")
-        if self.length is not None:
+        if self.length is not None and length:
             parts.append(f"{self.length} values")
         if self.min_items:
             parts.append(f"at least {self.min_items} item{'s' if self.min_items > 1 else ''}")
@@ -141,8 +141,9 @@ def _pose(xyz, rpy_deg) -> np.ndarray:
 
 
 _RPY = dict(unit="deg", low=-360.0, high=360.0, length=3)
-_RPY_DOC = ("roll, pitch, yaw in degrees: R = Rz(yaw)·Ry(pitch)·Rx(roll) (rotations "
-            "about the fixed x, then y, then z axes)")
+#: Angles in the file are (roll, pitch, yaw) in degrees: R = Rz(yaw)·Ry(pitch)·Rx(roll),
+#: rotations about the fixed x, then y, then z axes (Drake's RollPitchYaw).
+_RPY_DOC = "roll, pitch, yaw"
 
 
 # ---------------------------------------------------------------------------- sections
