@@ -461,7 +461,9 @@ class _Context:
             key = f"sequence[{i}]"
             if item is None:
                 continue
-            if (item.primitive is None) == (item.text is None):
+            if self.failed_under(f"{key}.primitive") or self.failed_under(f"{key}.text"):
+                pass
+            elif (item.primitive is None) == (item.text is None):
                 self.error("give exactly one of 'primitive' and 'text'", key=key,
                            valid="primitive: library/name, or text: \"...\"")
             elif item.primitive is not None:

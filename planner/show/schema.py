@@ -103,7 +103,8 @@ class Spec:
 
 
 def _num(x: float) -> str:
-    return f"{x:g}"
+    x = float(x)
+    return str(int(x)) if x.is_integer() and abs(x) < 1e15 else f"{x:g}"
 
 
 def setting(default: Any = MISSING, *, factory: Any = MISSING, **spec) -> Any:
