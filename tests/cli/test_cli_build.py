@@ -1,0 +1,267 @@
+"""``planner build``: the build folder's files parse back and agree with each other and
+with the library call; --speed scales time exactly; --force and atomic replacement."""
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from numpy.testing import assert_allclose
+from scipy.interpolate import BPoly
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "show"))
+
+from _showlib import SMALL, write_library, write_show  # noqa: E402
+
+from planner.cli import main  # noqa: E402
+from planner.show import load_show  # noqa: E402
+from planner.show.build import (  # noqa: E402
+    TRAJECTORY_COLUMNS,
+    VIA_COLUMNS,
+    build_show,
+    write_folder,
+)
+
+HEY = ROOT / "examples" / "hey.yaml"
+REPORT_KEYS = {"method", "duration", "via_points", "jerk_cost", "solve_seconds", "robot",
+               "files"}
+
+
+def run(*args):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def read_trajectory(path):
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[0].startswith("#") and "m/s³" in lines[0]
+    assert tuple(lines[1].split(",")) == TRAJECTORY_COLUMNS
+    return np.loadtxt(path, delimiter=",", skiprows=2, ndmin=2)
+
+
+def read_via(path):
+    with open(path, encoding="utf-8", newline="") as handle:
+        rows = [r for r in csv.reader(handle) if r and not r[0].startswith("#")]
+    assert tuple(rows[0]) == VIA_COLUMNS
+    return rows[1:]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """The small show built once by the CLI (with --compare) and once by the library."""
+    folder = tmp_path_factory.mktemp("build")
+    write_library(folder / "lib")
+    path = write_show(folder, SMALL.replace(
+        "workspace: {translation: [0.40, 0.0, 0.10]}",
+        "workspace: {translation: [0.40, 0.05, 0.10], rotation: [5, 0, 30]}"))
+    cli = run("build", str(path), "--out", str(folder / "cli"), "--compare")
+    assert cli.exit_code == 0, cli.output
+    lib = build_show(load_show(path), folder / "lib_out", compare=True)
+    return folder, path, cli, lib
+
+
+def test_files_and_report_keys(built):
+    folder, path, cli, lib = built
+    out = folder / "cli"
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "trajectory.csv",
+                                                     "via_points.csv"]
+    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    assert REPORT_KEYS <= set(report)
+    assert report["files"] == ["trajectory.csv", "via_points.csv", "report.json"]
+    assert report["robot"] == "fanuc_lrmate200ic"
+    assert report["method"] == "optimized"
+    assert set(report["methods"]) == {"assembly", "approximated", "optimized", "mjto"}
+    for m in report["methods"].values():
+        assert set(m) == {"jerk_cost", "duration", "solve_seconds"}
+    # MJTO optimizes the via times of the whole: its jerk is the least at its duration.
+    assert report["methods"]["mjto"]["jerk_cost"] <= report["methods"]["optimized"][
+        "jerk_cost"] * (1 + 1e-9)
+    assert report["methods"]["optimized"]["jerk_cost"] == report["jerk_cost"]
+    assert "stopped after the Cartesian stage" in cli.output
+
+
+def test_trajectory_columns_and_sampling(built):
+    folder, path, cli, lib = built
+    data = read_trajectory(folder / "cli" / "trajectory.csv")
+    report = json.loads((folder / "cli" / "report.json").read_text(encoding="utf-8"))
+    t = data[:, 0]
+    assert t[0] == 0 and t[-1] == pytest.approx(report["duration"], abs=1e-9)
+    assert_allclose(np.diff(t)[:-1], 0.01, atol=1e-9)
+    # Each column integrates to the change of the one before it: Δf = h/2·(f'₀ + f'₁)
+    # + h²/12·(f''₀ − f''₁) + O(h⁵) (Euler–Maclaurin) for position (from velocity and
+    # acceleration) and velocity (from acceleration and jerk); the trapezoid rule, O(h³),
+    # for acceleration from jerk.
+    # Only sample steps inside one polynomial piece (no via time within) are compared.
+    via = np.array([float(r[0]) for r in read_via(folder / "cli" / "via_points.csv")])
+    inside = ~np.any((via[None, :] > t[:-1, None]) & (via[None, :] < t[1:, None]), axis=1)
+    assert inside.mean() > 0.9
+    h = np.diff(t)[:, None]
+    pos, vel, acc, jerk = (data[:, 1 + 3 * r:4 + 3 * r] for r in range(4))
+
+    def em(f, d1, d2):
+        return (np.diff(f, axis=0) - (h / 2 * (d1[1:] + d1[:-1]) + h**2 / 12 *
+                                      (d2[:-1] - d2[1:])))[inside]
+
+    # The bounds are relative to the change over one step (h·max|f'|): the remainders
+    # (h⁴/720·Δf⁽⁴⁾ …) are large next to the 1 ms transitions between the letters.
+    trapezoid = (np.diff(acc, axis=0) - np.diff(t)[:, None] / 2 * (jerk[1:] + jerk[:-1]))[
+        inside]
+    # (Measured: 5e-4, 2e-11 and 0.13; a jerk column off by a factor 2 would give ~1.)
+    for error, derivative, bound in ((em(pos, vel, acc), vel, 1e-2),
+                                     (em(vel, acc, jerk), acc, 1e-2),
+                                     (trapezoid, jerk, 0.3)):
+        assert np.abs(error).max() < bound * 0.01 * np.abs(derivative).max()
+
+
+def test_via_points_lie_on_the_trajectory_at_their_times(built):
+    """Quintic Hermite interpolation of the written samples (position, velocity,
+    acceleration) at each via time reproduces the via point written beside it."""
+    folder, path, cli, lib = built
+    data = read_trajectory(folder / "cli" / "trajectory.csv")
+    rows = read_via(folder / "cli" / "via_points.csv")
+    t_via = np.array([float(r[0]) for r in rows])
+    p_via = np.array([[float(x) for x in r[1:4]] for r in rows])
+    for k in range(3):
+        y = np.stack([data[:, 1 + k], data[:, 4 + k], data[:, 7 + k]], axis=1)
+        curve = BPoly.from_derivatives(data[:, 0], y)
+        # 1 µm: the letters join by transitions of about 1 ms, inside one 10 ms sample
+        # step, where the interpolant of the samples is least accurate (0.2 µm).
+        assert_allclose(curve(t_via), p_via[:, k], atol=1e-6)
+    kinds = [r[6] for r in rows]
+    assert set(kinds[:-1]) == {"primitive", "transition"} and kinds[-1] == "end"
+    items = [int(r[4]) for r in rows]
+    assert items == sorted(items) and items[0] == 0 and items[-1] == 4
+    assert [r[5] for r in rows if int(r[4]) == 2][0] == "h"
+
+
+def test_trajectory_is_in_the_base_frame(built):
+    """p_B = X_BW·p_W, checked against the composition (in W) of the library call."""
+    folder, path, cli, lib = built
+    show = load_show(path)
+    X_BW = show.workspace.X_BW
+    data = read_trajectory(folder / "cli" / "trajectory.csv")
+    traj_W = lib.composition.trajectory
+    for r in range(4):
+        expected = traj_W.eval(data[:, 0], r) @ X_BW[:3, :3].T + (X_BW[:3, 3] if r == 0
+                                                                   else 0)
+        assert_allclose(data[:, 1 + 3 * r:4 + 3 * r], expected, rtol=1e-10,
+                        atol=1e-10 * np.abs(expected).max())
+
+
+def test_cli_output_equals_the_library_call(built):
+    folder, path, cli, lib = built
+    assert cli.output == lib.summary().replace(str(folder / "lib_out"),
+                                               str(folder / "cli")) + "\n"
+    for name in ("trajectory.csv", "via_points.csv"):
+        assert (folder / "cli" / name).read_bytes() == (folder / "lib_out" / name).read_bytes()
+    a = json.loads((folder / "cli" / "report.json").read_text(encoding="utf-8"))
+    b = json.loads((folder / "lib_out" / "report.json").read_text(encoding="utf-8"))
+    for report in (a, b):
+        report.pop("solve_seconds")
+        for m in report["methods"].values():
+            m.pop("solve_seconds")
+    assert a == b
+
+
+def test_speed_two_halves_the_duration_exactly(built, tmp_path):
+    folder, path, cli, lib = built
+    fast = run("build", str(path), "--out", str(tmp_path / "fast"), "--speed", "2")
+    assert fast.exit_code == 0, fast.output
+    slow = json.loads((folder / "cli" / "report.json").read_text(encoding="utf-8"))
+    report = json.loads((tmp_path / "fast" / "report.json").read_text(encoding="utf-8"))
+    assert report["speed"] == 2.0
+    assert report["duration"] == pytest.approx(slow["duration"] / 2, rel=1e-14)
+    assert report["jerk_cost"] == pytest.approx(slow["jerk_cost"] * 2**5, rel=1e-9)
+    via_slow = read_via(folder / "cli" / "via_points.csv")
+    via_fast = read_via(tmp_path / "fast" / "via_points.csv")
+    assert_allclose([float(r[0]) for r in via_fast], [float(r[0]) / 2 for r in via_slow],
+                    rtol=1e-11, atol=1e-12)
+    assert [r[1:] for r in via_fast] == [r[1:] for r in via_slow]
+    data = read_trajectory(tmp_path / "fast" / "trajectory.csv")
+    assert data[-1, 0] == pytest.approx(slow["duration"] / 2, rel=1e-11)
+
+
+@pytest.mark.parametrize("speed", ["0", "-1", "nan", "1000"])
+def test_bad_speed_exit_2(built, tmp_path, speed):
+    folder, path, cli, lib = built
+    result = run("build", str(path), "--out", str(tmp_path / "x"), "--speed", speed)
+    assert result.exit_code == 2
+    assert "speed" in result.output and "> 0 and ≤ 100" in result.output
+    assert not (tmp_path / "x").exists()
+
+
+def test_force_rules(built, tmp_path):
+    folder, path, cli, lib = built
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "old.txt").write_text("previous", encoding="utf-8")
+    refused = run("build", str(path), "--out", str(out))
+    assert refused.exit_code == 2
+    assert "not empty; pass --force" in refused.output
+    assert sorted(p.name for p in out.iterdir()) == ["old.txt"]
+    forced = run("build", str(path), "--out", str(out), "--force")
+    assert forced.exit_code == 0, forced.output
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "trajectory.csv",
+                                                     "via_points.csv"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert run("build", str(path), "--out", str(empty)).exit_code == 0
+    afile = tmp_path / "file"
+    afile.write_text("x", encoding="utf-8")
+    result = run("build", str(path), "--out", str(afile), "--force")
+    assert result.exit_code == 2
+
+
+def test_never_replaces_the_inputs(built):
+    folder, path, cli, lib = built
+    for out in (folder, folder / "lib", folder.parent):
+        result = run("build", str(path), "--out", str(out), "--force")
+        assert result.exit_code == 2, out
+        assert "would replace or be inside an input" in result.output
+    assert path.is_file() and (folder / "lib" / "library.json").is_file()
+
+
+def test_a_write_stopped_midway_leaves_the_previous_outputs(tmp_path):
+    out = tmp_path / "out"
+    write_folder(out, {"a.txt": "old a", "b.txt": "old b"})
+    with pytest.raises(TypeError):
+        write_folder(out, {"a.txt": "new a", "b.txt": object()}, force=True)
+    assert {p.name: p.read_text(encoding="utf-8") for p in out.iterdir()} == {
+        "a.txt": "old a", "b.txt": "old b"}
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
+    write_folder(out, {"c.txt": "new"}, force=True)
+    assert [p.name for p in out.iterdir()] == ["c.txt"]
+
+
+def test_a_failed_solve_writes_nothing(built, tmp_path, monkeypatch):
+    from planner.errors import SolverError
+    from planner.show import items as show_items_module
+
+    def fail(*args, **kwargs):
+        raise SolverError("planted failure")
+
+    folder, path, cli, lib = built
+    monkeypatch.setattr(show_items_module, "compose_show", fail)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("keep", encoding="utf-8")
+    result = run("build", str(path), "--out", str(out), "--force")
+    assert result.exit_code == 1 and "planted failure" in result.output
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+@pytest.mark.skipif(not HEY.is_file(), reason="examples/hey.yaml not present")
+def test_hey_example_builds(tmp_path):
+    result = run("build", str(HEY), "--out", str(tmp_path / "hey"))
+    assert result.exit_code == 0, result.output
+    report = json.loads((tmp_path / "hey" / "report.json").read_text(encoding="utf-8"))
+    assert report["items"] == 3 and report["robot"] == "fanuc_lrmate200ic"
+    data = read_trajectory(tmp_path / "hey" / "trajectory.csv")
+    # Over the sheet 0.345–0.555 m in front of the base, the pen within 1 cm of it (the
+    # lifts are 6.25 mm at the via points; between them the curve over- and undershoots).
+    assert np.all((data[:, 1] > 0.345) & (data[:, 1] < 0.555))
+    assert np.abs(data[:, 3]).max() < 0.01

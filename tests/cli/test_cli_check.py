@@ -1,0 +1,90 @@
+"""``planner check``: exit 0 with one line (the library's summary), or 2 with every
+problem, one per line."""
+
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "show"))
+
+from _showlib import HEAD, SMALL, write_library, write_show  # noqa: E402
+
+from planner.cli import main  # noqa: E402
+from planner.show.check import check_show  # noqa: E402
+
+HEY = ROOT / "examples" / "hey.yaml"
+
+
+def run(*args):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+@pytest.fixture
+def folder(tmp_path):
+    write_library(tmp_path / "lib")
+    return tmp_path
+
+
+def test_help_lists_check():
+    assert "check" in run("--help").output
+
+
+def test_valid_show_exits_0_with_the_library_summary(folder):
+    path = write_show(folder, SMALL)
+    result = run("check", str(path))
+    assert result.exit_code == 0, result.output
+    assert result.output == check_show(path).summary() + "\n"
+    assert len(result.output.splitlines()) == 1
+
+
+@pytest.mark.skipif(not HEY.is_file(), reason="examples/hey.yaml not present")
+def test_hey_example_checks():
+    result = run("check", str(HEY))
+    assert result.exit_code == 0, result.output
+    assert "ok: fanuc_lrmate200ic" in result.output
+
+
+def test_every_problem_one_per_line_exit_2(folder):
+    text = HEAD + ("tempo: -1\n"
+                   "method: fast\n"
+                   "sequence:\n"
+                   "  - primitive: lib/zz\n"
+                   "  - text: hex\n"
+                   "    transition: {seconds: 0}\n")
+    path = write_show(folder, text)
+    result = run("check", str(path))
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert lines[0] == f"Error: 5 problems in {path}:"
+    expected = [(4, "tempo"), (5, "method"), (7, "sequence[0].primitive"),
+                (8, "sequence[1].text"), (9, "sequence[1].transition.seconds")]
+    assert len(lines) == 1 + len(expected)
+    for line, (number, key) in zip(lines[1:], expected, strict=True):
+        assert line.strip().startswith(f"{path}:{number}: {key}: "), line
+
+
+def test_one_problem_is_one_line(folder):
+    path = write_show(folder, HEAD + "sequence:\n  - primitive: lib/a\n    plaec: {}\n")
+    result = run("check", str(path))
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines() == [
+        f"Error: {path}:6: sequence[0].plaec: unknown key 'plaec' in 'sequence[0]' (did "
+        "you mean 'place'?); valid: keys primitive, text, library, height, spacing, space, "
+        "label, place, transition"]
+
+
+def test_reach_problem_exit_2(folder):
+    path = write_show(folder, HEAD + "sequence:\n  - primitive: lib/a\n"
+                      "    place: {translation: [3, 0, 0]}\n")
+    result = run("check", str(path))
+    assert result.exit_code == 2
+    assert f"{path}:6: sequence[0].place: " in result.output
+
+
+def test_missing_file_exit_2(tmp_path):
+    result = run("check", str(tmp_path / "none.yaml"))
+    assert result.exit_code == 2
+    assert "no such show file" in result.output
