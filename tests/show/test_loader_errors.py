@@ -275,3 +275,16 @@ def test_every_problem_is_reported_in_file_order(lib_dir):
     assert lines[0] == f"5 problems in {path}:"
     assert all(f"{path}:{e.line}: {e.key}: " in line for e, line in zip(errors, lines[1:],
                                                                        strict=True))
+
+
+def test_undecodable_file(lib_dir):
+    path = lib_dir / "show.yaml"
+    path.write_bytes(b"robot: fanuc\xff\n")
+    with pytest.raises(ShowFileError, match="cannot read the show file"):
+        load_show(path)
+
+
+def test_control_character(lib_dir):
+    path = write_show(lib_dir, HEAD + "tempo: 9\x07\n" + SEQ)
+    with pytest.raises(ShowFileError, match="not valid YAML"):
+        load_show(path)
