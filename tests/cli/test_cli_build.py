@@ -265,3 +265,22 @@ def test_hey_example_builds(tmp_path):
     # lifts are 6.25 mm at the via points; between them the curve over- and undershoots).
     assert np.all((data[:, 1] > 0.345) & (data[:, 1] < 0.555))
     assert np.abs(data[:, 3]).max() < 0.01
+
+
+def test_library_refuses_bad_speed_out_and_unreachable_shows(built, tmp_path):
+    from planner.errors import InputError
+    from planner.show import ShowFileError
+
+    folder, path, cli, lib = built
+    show = load_show(path)
+    with pytest.raises(InputError, match="speed: not a number"):
+        build_show(show, tmp_path / "a", speed="fast")
+    afile = tmp_path / "file"
+    afile.write_text("x", encoding="utf-8")
+    with pytest.raises(InputError, match="exists and is not a folder"):
+        build_show(show, afile, force=True)
+    far = write_show(folder, SMALL.replace("[0.05, 0.0, 0.0]", "[1.5, 0.0, 0.0]"),
+                     name="far.yaml")
+    with pytest.raises(ShowFileError, match="out of the robot's reach"):
+        build_show(load_show(far), tmp_path / "far")
+    assert not (tmp_path / "far").exists() and not (tmp_path / "a").exists()

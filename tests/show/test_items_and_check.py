@@ -137,3 +137,17 @@ def test_hey_example_checks_and_its_points_are_reachable_pen_down():
         assert np.all((p_W[:, 1] > 0) & (p_W[:, 1] < show.workspace.sheet.height))
         p_B = p_W @ X_BW[:3, :3].T + X_BW[:3, 3]
         assert np.all((p_B[:, 0] > 0.3) & (p_B[:, 0] < 0.6))
+
+
+def test_a_model_without_dh_table_is_refused(lib_dir):
+    import re
+
+    from planner.errors import InputError
+    from planner.robots._model_file import resolve
+
+    urdf = resolve("fanuc_lrmate200ic").read_text(encoding="utf-8")
+    urdf = re.sub(r"<planner:kinematics.*?</planner:kinematics>", "", urdf, flags=re.S)
+    (lib_dir / "bare.urdf").write_text(urdf, encoding="utf-8")
+    text = HEAD.replace("fanuc_lrmate200ic", "bare.urdf") + "sequence:\n  - primitive: lib/a\n"
+    with pytest.raises(InputError, match="no planner:kinematics DH table"):
+        check_show(write_show(lib_dir, text))
