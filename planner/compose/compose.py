@@ -27,8 +27,8 @@ Semantics (the choices the seed leaves open):
 Methods (§4.4, Fig. 4.8–4.13): ``"assembly"`` (the primitives' own trajectories, placed,
 joined by point-to-point transitions with their neighbours' end states; non-fixed
 transition durations by Eq. 4.3), ``"approximated"`` (one MJTF, Eq. 4.3 durations),
-``"optimized"`` (one MJTF, Eq. 4.1–4.2 durations solved for together by L-BFGS-B on log
-durations with the exact adjoint gradient) and ``"mjto"`` (every via time free,
+``"optimized"`` (one MJTF, Eq. 4.1–4.2 durations solved for together by Newton's method
+on log durations with the exact adjoint gradient and Hessian) and ``"mjto"`` (every via time free,
 `planner.mj.mjto`, with the total duration of ``"optimized"`` and its times as the start).
 """
 
@@ -36,10 +36,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import minimize
+from threadpoolctl import threadpool_limits
 
 from planner.compose._solve import Factored, transition_criterion
 from planner.compose.items import Item, Transition, Variability
@@ -56,6 +56,9 @@ OPTIMIZED_RANGE = 100.0
 
 #: Fallback thresholds of Eq. 4.1/4.3 (fractions of the neighbours' mean speed s̄).
 APPROX_SPEED_FLOOR = 0.1
+
+#: Iteration limit of the transition optimization (Newton).
+OPTIMIZE_MAX_ITERATIONS = 100
 VBAR_FLOOR = 0.05
 
 
@@ -140,7 +143,11 @@ class Composition:
             transition_durations=self.transition_durations / speed,
             jerk_cost=tr.jerk_cost(), method=self.method,
             solve_seconds=self.solve_seconds, labels=self.labels,
-            transitions=self.transitions, info={**self.info, "speed": speed})
+            transitions=tuple(replace(
+                t, duration=t.duration / speed, approximated=t.approximated / speed,
+                mean_velocity=t.mean_velocity * speed, mean_speed=t.mean_speed * speed,
+                jv=t.jv / speed) for t in self.transitions),
+            info={**self.info, "speed": self.info.get("speed", 1.0) * speed})
 
 
 # --------------------------------------------------------------------- placing
@@ -198,21 +205,25 @@ def _own_trajectory(p: _Placed) -> Trajectory:
     return mjtf(times, p.points, start=p.start, end=p.end)
 
 
-def _half_means(tr: Trajectory, first: bool):
-    """Displacement and path length over the first (or second) half of ``tr``."""
+_GAUSS = np.polynomial.legendre.leggauss(8)
+
+
+def _halves(tr: Trajectory):
+    """Displacements and path lengths over the first and second halves of ``tr``:
+    ((d_first, d_second) (2, 3) m, (l_first, l_second) (2,) m). Path lengths by 8-point
+    Gauss–Legendre on every piece between breaks and the midpoint."""
     t0, t1 = tr.start_time, tr.end_time
     mid = 0.5 * (t0 + t1)
-    a, b = (t0, mid) if first else (mid, t1)
-    disp = tr.eval(b)[0] - tr.eval(a)[0]
-    # Path length: Gauss–Legendre on every segment overlapping [a, b].
-    nodes, weights = np.polynomial.legendre.leggauss(8)
-    br = tr.breaks
-    edges = np.unique(np.concatenate([[a, b], br[(br > a) & (br < b)]]))
+    x = tr.eval(np.array([t0, mid, t1]))
+    nodes, weights = _GAUSS
+    edges = np.unique(np.concatenate([tr.breaks, [mid]]))
     lo, hi = edges[:-1], edges[1:]
-    t = (0.5 * (hi - lo)[:, None] * (nodes[None, :] + 1) + lo[:, None]).ravel()
-    w = (0.5 * (hi - lo)[:, None] * weights[None, :]).ravel()
-    length = float(np.sum(w * np.linalg.norm(tr.eval(t, 1), axis=1)))
-    return disp, length
+    t = (0.5 * (hi - lo)[:, None] * (nodes[None, :] + 1) + lo[:, None])
+    w = 0.5 * (hi - lo)[:, None] * weights[None, :]
+    speed = np.linalg.norm(tr.eval(t.ravel(), 1), axis=1).reshape(t.shape)
+    first = lo < mid
+    lengths = np.array([np.sum((w * speed)[first]), np.sum((w * speed)[~first])])
+    return np.diff(x, axis=0), lengths
 
 
 # ------------------------------------------------------------------ validation
@@ -235,7 +246,7 @@ def _check_items(items) -> list[Item]:
 # ------------------------------------------------------------------ the solve
 def compose(items, *, method: str = "optimized", start=None, end=None,
             variability: Variability | None = None, seed=None,
-            mjto_method: str = "newton") -> Composition:
+            mjto_method: str = "banded") -> Composition:
     """Composes placed primitives into one trajectory (Ch. 4; semantics in the module doc).
 
     Args:
@@ -244,7 +255,8 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
         start, end: ``None`` (the first / last primitive's own placed condition) or a
             ``(velocity, acceleration)`` pair (m/s, m/s²) at the show's first / last point.
         variability: optional `Variability`; ``seed`` (int) makes it reproducible.
-        mjto_method: the `planner.mj.mjto` method of ``"mjto"``.
+        mjto_method: the `planner.mj.mjto` method of ``"mjto"`` (started from the
+            optimized composition's via times, ``starts="given"``).
 
     Returns:
         The `Composition`.
@@ -291,10 +303,11 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
                         if tr.contact is None else bool(tr.contact))
     # Eq. 4.1 and 4.3 from the primitives' own trajectories.
     vbar, sbar, approx, dist = [], [], [], []
+    halves = [_halves(p.trajectory) for p in placed] if count > 1 else []
     for k in range(1, count):
         p1, p2 = placed[k - 1], placed[k]
-        d1, l1 = _half_means(p1.trajectory, first=False)
-        d2, l2 = _half_means(p2.trajectory, first=True)
+        d1, l1 = halves[k - 1][0][1], halves[k - 1][1][1]
+        d2, l2 = halves[k][0][0], halves[k][1][0]
         half = 0.5 * (p1.trajectory.duration + p2.trajectory.duration)
         v = (d1 + d2) / half
         s = (l1 + l2) / half
@@ -350,8 +363,10 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     info: dict = {}
     free = np.array([m == "optimized" for m in modes], dtype=bool)
     if method in ("optimized", "mjto") and free.any():
-        tau, info = _optimize(tau, free, durations, points, show_start, show_end, tseg,
-                              vbar, norm2, alphas)
+        # One BLAS thread: the dense calls are small, and threads only add contention.
+        with threadpool_limits(limits=1, user_api="blas"):
+            tau, info = _optimize(tau, free, durations, points, show_start, show_end,
+                                  tseg, vbar, norm2, alphas)
     h = durations(tau)
     times = np.concatenate([[0.0], np.cumsum(h)])
     if method == "assembly":
@@ -362,7 +377,7 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     if method == "mjto":
         t_mjto = time.perf_counter()
         trajectory = mjto(points, times[-1], start=show_start, end=show_end, times=times,
-                          method=mjto_method)
+                          method=mjto_method, starts="given")
         info = {**info, "mjto": trajectory.info, "mjto_seconds":
                 time.perf_counter() - t_mjto}
         times = trajectory.breaks.copy()
@@ -412,32 +427,75 @@ def _assemble(placed: list[_Placed], tau: np.ndarray) -> Trajectory:
 
 
 def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas):
-    """Eq. 4.2 summed over the transitions, minimized over the log durations of the
-    ``free`` ones together: L-BFGS-B with the exact adjoint gradient."""
+    """Eq. 4.2 summed over the transitions, minimized over the log durations u = log τ of
+    the ``free`` ones together: Newton's method with the exact Hessian (`_solve._hessian`),
+    Levenberg–Marquardt damping when it is not positive definite or a step fails, steps
+    capped at 2 in log duration (×7.4), and u kept within ±log(OPTIMIZED_RANGE) of its
+    Eq. 4.3 start (variables at a bound with the gradient pushing outwards are held)."""
     tau = tau0.copy()
-    u0 = np.log(tau0[free])
-    evaluations = [0]
+    u = np.log(tau0[free])
+    lo, hi = u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)
+    evaluations = 0
 
-    def fun(u):
-        evaluations[0] += 1
+    def fun(u, hessian=True):
+        nonlocal evaluations
+        evaluations += 1
         tau[free] = np.exp(u)
         fac = Factored(durations(tau), points, start, end)
-        phi, _, grad = transition_criterion(fac, tseg, vbar, norm2, alphas)
-        return phi, (grad * tau)[free]
+        out = transition_criterion(fac, tseg, vbar, norm2, alphas, hessian=hessian)
+        tf = tau[free]
+        g = (out[2] * tau)[free]
+        if not hessian:
+            return out[0], g, None
+        hess = out[3][np.ix_(free, free)] * np.outer(tf, tf) + np.diag(g)
+        return out[0], g, hess
 
-    phi0, g0 = fun(u0)
-    bounds = [(u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)) for u in u0]
-    res = minimize(fun, u0, jac=True, method="L-BFGS-B", bounds=bounds,
-                   options={"maxiter": 500, "ftol": 1e-13, "gtol": 1e-9 * max(phi0, 1e-12),
-                            "maxcor": 20})
-    if not np.all(np.isfinite(res.x)):
-        raise SolverError(f"the transition optimization failed: {res.message}",
-                          result=res)
-    tau[free] = np.exp(res.x)
-    at_bound = np.isclose(res.x, [b[0] for b in bounds]) | np.isclose(
-        res.x, [b[1] for b in bounds])
-    info = {"iterations": int(res.nit), "evaluations": evaluations[0],
-            "status": str(res.message), "success": bool(res.success),
-            "criterion": float(res.fun), "initial_criterion": float(phi0),
-            "at_bound": np.flatnonzero(at_bound).tolist()}
+    phi, g, hess = fun(u)
+    phi0 = phi
+    damping = 0.0
+    status, success, it = "iteration limit", False, 0
+    # Φ is a sum of durations in seconds: converged when the projected gradient of every
+    # log duration is below 1e-10 Φ, or Newton's predicted decrease below 1e-15 Φ.
+    while it < OPTIMIZE_MAX_ITERATIONS:
+        it += 1
+        held = ((u <= lo) & (g > 0)) | ((u >= hi) & (g < 0))
+        act = ~held
+        ga = g[act]
+        if ga.size == 0 or np.max(np.abs(ga)) <= 1e-10 * phi:
+            status, success = "gradient below tolerance", True
+            break
+        ha = hess[np.ix_(act, act)]
+        scale = float(np.mean(np.abs(np.diag(ha)))) or 1.0
+        while True:
+            try:
+                chol = np.linalg.cholesky(ha + damping * scale * np.eye(ga.size))
+                break
+            except np.linalg.LinAlgError:
+                damping = max(4 * damping, 1e-8)
+        step_a = -np.linalg.solve(chol.T, np.linalg.solve(chol, ga))
+        decrease = -0.5 * float(ga @ step_a)
+        if decrease <= 1e-15 * phi:
+            status, success = "predicted decrease below tolerance", True
+            break
+        step_a *= min(1.0, 2.0 / np.max(np.abs(step_a)))
+        step = np.zeros_like(u)
+        step[act] = step_a
+        u_new = np.clip(u + step, lo, hi)
+        phi_new, g_new, hess_new = fun(u_new)
+        if phi_new < phi or (phi_new <= phi and np.max(np.abs(g_new)) < np.max(np.abs(g))):
+            u, phi, g, hess = u_new, phi_new, g_new, hess_new
+            damping = damping / 4 if damping > 1e-8 else 0.0
+        else:
+            damping = max(4 * damping, 1e-4)
+            if damping > 1e12:
+                status, success = "no step decreases the criterion", True
+                break
+    tau[free] = np.exp(u)
+    at_bound = np.flatnonzero((u <= lo) | (u >= hi)).tolist()
+    info = {"iterations": it, "evaluations": evaluations, "status": status,
+            "success": success, "criterion": float(phi), "initial_criterion": float(phi0),
+            "gradient": g.copy(), "at_bound": at_bound}
+    if not success:
+        raise SolverError(f"the transition optimization did not converge in {it} "
+                          f"iterations (Φ {phi0:.6g} → {phi:.6g} s)", result=info)
     return tau, info
