@@ -35,6 +35,12 @@ class ShowItems:
         return item.placement.points(item.primitive, item.primitive.points)
 
 
+def letter_set(library):
+    """The letters of a library: its primitives drawn in the writing plane (a text's
+    height is relative to the tallest of them)."""
+    return {name: p for name, p in library.items() if p.frame == "writing_plane"}
+
+
 def transition(spec: TransitionSpec | None, tempo: float | None):
     """The `planner.compose.Transition` of a show transition (``None`` stays ``None``:
     the method decides)."""
@@ -73,7 +79,8 @@ def show_items(show: Show) -> ShowItems:
             continue
         lib = entry.library or next(iter(show.libraries))
         try:
-            letters = expand_text(entry.text, show.primitives[lib], height=entry.height,
+            letters = expand_text(entry.text, letter_set(show.primitives[lib]),
+                                  height=entry.height,
                                   spacing=entry.spacing, space=entry.space)
         except InputError as exc:
             key = f"sequence[{i}].text"

@@ -155,7 +155,7 @@ class _Context:
         except yaml.YAMLError as exc:
             self.error(f"not valid YAML: {exc}")
             return None
-        allowed = ", ".join(_schema_fields(Show))
+        allowed = ", ".join(schema_fields(Show))
         if root is None or (isinstance(root, yaml.ScalarNode) and root.tag.endswith(":null")):
             self.error("the show file is empty", valid=f"a mapping with the keys {allowed} "
                        "(robot and sequence required)")
@@ -194,7 +194,7 @@ class _Context:
         return self.scalar(node, tp, spec, key)
 
     def dataclass(self, node, cls, key: str):
-        fields = _schema_fields(cls)
+        fields = schema_fields(cls)
         if not isinstance(node, yaml.MappingNode):
             self.error(f"must be a mapping of keys, not {_describe(node)}", key=key,
                        line=node.start_mark.line + 1, value=self.value_of(node),
@@ -517,6 +517,12 @@ class _Context:
         if lib not in primitives:
             return
         missing = sorted({c for c in item.text if not c.isspace() and c not in primitives[lib]})
+        not_letters = sorted({c for c in item.text if c in primitives[lib] and
+                              primitives[lib][c].frame != "writing_plane"})
+        if not_letters:
+            self.error(f"library '{lib}' has {', '.join(map(repr, not_letters))} but not "
+                       "as letters (drawn in the writing plane)", key=f"{key}.text",
+                       value=item.text, valid="primitives with frame 'writing_plane'")
         if missing:
             self.error(f"library '{lib}' has no letter for {', '.join(map(repr, missing))}",
                        key=f"{key}.text", value=item.text,
@@ -587,7 +593,7 @@ class _Context:
                        value=list(outputs.formats))
 
 
-def _schema_fields(cls) -> dict[str, tuple[Any, Spec, bool]]:
+def schema_fields(cls) -> dict[str, tuple[Any, Spec, bool]]:
     """name → (type, spec, required) of the file's keys of a schema dataclass."""
     hints = typing.get_type_hints(cls, vars(schema))
     out = {}

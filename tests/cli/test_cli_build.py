@@ -284,3 +284,34 @@ def test_library_refuses_bad_speed_out_and_unreachable_shows(built, tmp_path):
     with pytest.raises(ShowFileError, match="out of the robot's reach"):
         build_show(load_show(far), tmp_path / "far")
     assert not (tmp_path / "far").exists() and not (tmp_path / "a").exists()
+
+
+def test_non_empty_folder_is_refused_before_solving(built, tmp_path, monkeypatch):
+    from planner.errors import InputError
+    from planner.show import items as show_items_module
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("composed before refusing the folder")
+
+    folder, path, cli, lib = built
+    monkeypatch.setattr(show_items_module, "compose_show", must_not_run)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "x").write_text("x", encoding="utf-8")
+    with pytest.raises(InputError, match="not empty; pass --force"):
+        build_show(load_show(path), out)
+
+
+def test_write_folder_rules(tmp_path):
+    from planner.errors import InputError
+
+    out = tmp_path / "out"
+    write_folder(out, {"a.txt": "a"})
+    with pytest.raises(InputError, match="not empty; pass --force"):
+        write_folder(out, {"b.txt": "b"})
+    with pytest.raises(InputError, match="output file names have no folders"):
+        write_folder(tmp_path / "other", {"sub/b.txt": "b"})
+    assert [p.name for p in out.iterdir()] == ["a.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    write_folder(out, {"b.bin": b"\x00\x01"}, force=True)
+    assert (out / "b.bin").read_bytes() == b"\x00\x01"

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from planner.show import schema
 from planner.show.docs import BEGIN, END, render_reference
-from planner.show.loader import _schema_fields
+from planner.show.loader import schema_fields
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -30,7 +30,7 @@ def test_every_key_is_documented_with_its_unit_and_range():
     reference = render_reference()
     for path, cls in schema.SECTIONS:
         assert (f"`{path}`" if path else "top level") in reference
-        for name, (_, spec, _) in _schema_fields(cls).items():
+        for name, (_, spec, _) in schema_fields(cls).items():
             assert spec.doc, (path, name)
             row = next(line for line in reference.split(f"#### `{path}`" if path else
                                                         "#### top level")[1].splitlines()

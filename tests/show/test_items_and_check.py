@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose
 from planner.compose import expand_text
 from planner.show import ShowFileError, ShowFileErrors, load_show
 from planner.show.check import check_show
-from planner.show.items import show_items, transition
+from planner.show.items import letter_set, show_items, transition
 
 ROOT = Path(__file__).resolve().parents[2]
 HEY = ROOT / "examples" / "hey.yaml"
@@ -26,7 +26,7 @@ def test_text_placement_equals_expand_text_with_origin_and_rotation(lib_dir):
     show = _text_show(lib_dir, "{translation: [0.01, -0.02, 0.03], rotation: [20, 0, 35]}")
     items = show_items(show)
     R = show.sequence[0].place.R_WP
-    reference = expand_text("hey", show.primitives["lib"], height=0.03,
+    reference = expand_text("hey", letter_set(show.primitives["lib"]), height=0.03,
                             origin=[0.01, -0.02, 0.03], rotation=R)
     assert [it.label for it in items.items] == list("hey")
     assert items.sequence_index == (0, 0, 0)
@@ -39,7 +39,8 @@ def test_text_scale_scales_the_whole_word(lib_dir):
     """place.scale s on a word of height h equals the word laid out at height s·h."""
     show = _text_show(lib_dir, "{translation: [0.01, 0, 0], scale: 1.5, time_scale: 2}")
     items = show_items(show)
-    reference = expand_text("hey", show.primitives["lib"], height=0.045, origin=[0.01, 0, 0])
+    reference = expand_text("hey", letter_set(show.primitives["lib"]), height=0.045,
+                            origin=[0.01, 0, 0])
     for k, ref in enumerate(reference):
         assert_allclose(items.placed_points(k),
                         ref.placement.points(ref.primitive, ref.primitive.points), atol=1e-15)
@@ -151,3 +152,18 @@ def test_a_model_without_dh_table_is_refused(lib_dir):
     text = HEAD.replace("fanuc_lrmate200ic", "bare.urdf") + "sequence:\n  - primitive: lib/a\n"
     with pytest.raises(InputError, match="no planner:kinematics DH table"):
         check_show(write_show(lib_dir, text))
+
+
+def test_letters_the_composer_refuses_are_located(tmp_path):
+    """A library of flat letters cannot be scaled to a height: the composer's error is
+    reported at the text's line."""
+    from planner.primitives import Primitive, save_library
+
+    flat = Primitive(name="h", times=[0.0, 0.5], points=[[0, 0, 0], [0.02, 0, 0]],
+                     frame="writing_plane")
+    save_library({"h": flat}, tmp_path / "lib")
+    path = write_show(tmp_path, HEAD + "sequence:\n  - text: hh\n    height: 0.05\n")
+    with pytest.raises(ShowFileError) as info:
+        check_show(path)
+    assert (info.value.key, info.value.line) == ("sequence[0].text", 5)
+    assert "the letters do not compose" in str(info.value)

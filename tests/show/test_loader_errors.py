@@ -118,6 +118,8 @@ CASES = [
      ["no primitive 'c'", "a, b, e, h, y"]),
     ("text-missing-glyph", HEAD + "sequence:\n  - text: hez\n", "sequence[0].text", 5,
      ["no letter for 'z'", "a, b, e, h, y"]),
+    ("text-not-letters", HEAD + "sequence:\n  - text: hab\n", "sequence[0].text", 5,
+     ["has 'a', 'b' but not as letters", "'writing_plane'"]),
     ("text-unknown-library", HEAD + "sequence:\n  - {text: hey, library: letters}\n",
      "sequence[0].library", 5, ["unknown library", "lib"]),
     ("text-empty", HEAD + "sequence:\n  - text: ' '\n", "sequence[0].text", 5,
@@ -245,10 +247,10 @@ def test_malformed_show(lib_dir, text, key, line, fragments):
 def test_at_least_thirty_cases_cover_every_section():
     assert len(CASES) >= 30
     keys = {c[2].split(".")[0].split("[")[0] for c in CASES}
-    from planner.show.loader import _schema_fields
+    from planner.show.loader import schema_fields
     from planner.show.schema import Show
 
-    assert set(_schema_fields(Show)) <= keys | {"sequence"}
+    assert set(schema_fields(Show)) <= keys | {"sequence"}
 
 
 @pytest.mark.parametrize("text", ["", "# only a comment\n", "---\n", "~\n"],
