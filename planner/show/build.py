@@ -146,7 +146,7 @@ def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
         PlannerError: the composition or a later stage failed (nothing is written).
     """
     from planner.compose import METHODS
-    from planner.show.check import check_reach
+    from planner.show.check import check_items
     from planner.show.items import compose_show, show_items
     from planner.show.loader import ShowFileErrors
 
@@ -157,7 +157,7 @@ def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
     say = progress or (lambda message: None)
     say("checking")
     items = show_items(show)
-    _, problems = check_reach(show, items)
+    _, problems = check_items(show, items)
     if problems:
         raise problems[0] if len(problems) == 1 else ShowFileErrors(problems)
     say(f"composing ({show.method})")

@@ -2,11 +2,13 @@
 
 `check_show(path)` loads the show strictly (`planner.show.loader`), expands its items
 (letters of texts included) and checks that every placed via point is within the robot's
-reach: with a fixed tool orientation, that the closed-form IK has a solution within the
-joint limits there (`planner.robots.Robot.reachability`); with key orientations (the
-orientation between keys is only known after solving), that its distance from the
-shoulder (the J2 axis) is at most the arm's reach a2 + ρ + |d6| + |p_FT| (DH lengths of
-the model file). Every problem is reported, one per line, with its file, line and key path.
+reach (`check_reach`): with a fixed tool orientation, that the closed-form IK has a
+solution within the joint limits there (`planner.robots.Robot.reachability`); with key
+orientations (the orientation between keys is only known after solving), that its
+distance from the shoulder (the J2 axis) is at most the arm's reach a2 + ρ + |d6| + |p_FT|
+(DH lengths of the model file). It also checks that pen-down via points lie on the sheet
+and that no via point lies inside a box of the cell (`check_placement`). Every problem
+is reported, one per line, with its file, line and key path.
 """
 
 from __future__ import annotations
@@ -78,7 +80,7 @@ def check_show(path) -> CheckResult:
     from planner.show.items import show_items
 
     items = show_items(show)
-    reach, problems = check_reach(show, items)
+    reach, problems = check_items(show, items)
     if problems:
         _raise(problems)
     return CheckResult(show=show, items=items, reach=reach,
@@ -90,6 +92,68 @@ def _raise(errors):
     if len(errors) == 1:
         raise errors[0]
     raise ShowFileErrors(errors)
+
+
+def check_items(show: Show, items) -> tuple[Reach, list[ShowFileError]]:
+    """All the checks of the placed items: reach (`check_reach`), the sheet and the boxes
+    (`check_placement`)."""
+    reach, problems = check_reach(show, items)
+    return reach, problems + check_placement(show, items)
+
+
+#: How far (m) a pen-down via point may lie off the sheet's plane.
+SHEET_TOLERANCE = 1e-6
+
+
+def check_placement(show: Show, items) -> list[ShowFileError]:
+    """Pen-down via points (segments in contact, of primitives drawn in the writing
+    plane) must lie on the sheet when the workspace has one: 0 ≤ x ≤ width,
+    0 ≤ y ≤ height, z = 0 in W (± `SHEET_TOLERANCE`); and no via point may lie inside
+    a box of the cell unless ``[tool, box]`` is in ``cell.contact_allowed``."""
+    from planner.show.schema import _pose
+
+    problems: list[ShowFileError] = []
+    sheet = show.workspace.sheet
+    allowed = {frozenset(pair) for pair in show.cell.contact_allowed}
+    boxes = [(box, np.linalg.inv(_pose(box.translation, box.rotation)))
+             for box in show.cell.boxes if frozenset(("tool", box.name)) not in allowed]
+    off_sheet: dict[int, tuple] = {}
+    in_box: dict[int, tuple] = {}
+    for k, item in enumerate(items.items):
+        i = items.sequence_index[k]
+        p_W = items.placed_points(k)
+        prim = item.primitive
+        if sheet is not None and prim.frame == "writing_plane" and prim.contact is not None:
+            down = np.zeros(len(p_W), dtype=bool)
+            down[:-1] |= prim.contact
+            down[1:] |= prim.contact
+            tol = SHEET_TOLERANCE
+            off = down & ((p_W[:, 0] < -tol) | (p_W[:, 0] > sheet.width + tol) |
+                          (p_W[:, 1] < -tol) | (p_W[:, 1] > sheet.height + tol) |
+                          (np.abs(p_W[:, 2]) > tol))
+            if off.any() and i not in off_sheet:
+                v = int(np.argmax(off))
+                off_sheet[i] = (item.label, v, p_W[v], int(off.sum()))
+        for box, X_box_W in boxes:
+            p_box = p_W @ X_box_W[:3, :3].T + X_box_W[:3, 3]
+            inside = np.all(np.abs(p_box) < np.asarray(box.size) / 2, axis=1)
+            if inside.any() and i not in in_box:
+                v = int(np.argmax(inside))
+                in_box[i] = (item.label, v, p_W[v], box.name)
+    for i, (label, v, p, count) in off_sheet.items():
+        problems.append(ShowFileError(
+            f"{count} pen-down via point(s) off the sheet; the first: {label!r} via point "
+            f"{v} at p_W = ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m", file=show.file,
+            line=show.line(f"sequence[{i}].place"), key=f"sequence[{i}].place",
+            valid=f"0 ≤ x ≤ {sheet.width:g} m, 0 ≤ y ≤ {sheet.height:g} m, z = 0 in W "
+            "(workspace.sheet)"))
+    for i, (label, v, p, name) in in_box.items():
+        problems.append(ShowFileError(
+            f"{label!r} via point {v} at p_W = ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m is "
+            f"inside the box {name!r}", file=show.file,
+            line=show.line(f"sequence[{i}].place"), key=f"sequence[{i}].place",
+            valid=f"outside the box, or [tool, {name}] in cell.contact_allowed"))
+    return problems
 
 
 def check_reach(show: Show, items) -> tuple[Reach, list[ShowFileError]]:
@@ -153,5 +217,5 @@ def check_reach(show: Show, items) -> tuple[Reach, list[ShowFileError]]:
     return Reach(reach=reach, margin=float(margin), worst=worst), problems
 
 
-__all__ = ["CheckResult", "Reach", "ShowFileError", "ShowFileErrors", "check_reach",
-           "check_show"]
+__all__ = ["CheckResult", "Reach", "ShowFileError", "ShowFileErrors", "check_items",
+           "check_placement", "check_reach", "check_show"]

@@ -167,3 +167,39 @@ def test_letters_the_composer_refuses_are_located(tmp_path):
         check_show(path)
     assert (info.value.key, info.value.line) == ("sequence[0].text", 5)
     assert "the letters do not compose" in str(info.value)
+
+
+SHEET = HEAD + "workspace:\n  translation: [0.35, 0.1, 0.0]\n  sheet: {width: 0.2, height: 0.1}\n"
+
+
+def test_letters_off_the_sheet_are_reported(lib_dir):
+    on = SHEET + "sequence:\n  - text: hey\n    height: 0.03\n    place: {translation: " \
+        "[0.05, 0.03, 0]}\n"
+    check_show(write_show(lib_dir, on))
+    for translation, why in (("[0.17, 0.03, 0]", "x beyond the width"),
+                             ("[0.05, 0.08, 0]", "y beyond the height"),
+                             ("[0.05, 0.03, 0.01]", "above the sheet")):
+        path = write_show(lib_dir, on.replace("[0.05, 0.03, 0]", translation))
+        with pytest.raises(ShowFileError) as info:
+            check_show(path)
+        assert (info.value.key, info.value.line) == ("sequence[0].place", 10), why
+        assert "pen-down via point(s) off the sheet" in str(info.value), why
+        assert "0 ≤ x ≤ 0.2 m, 0 ≤ y ≤ 0.1 m, z = 0 in W" in str(info.value)
+
+
+def test_gestures_are_not_held_to_the_sheet(lib_dir):
+    check_show(write_show(lib_dir, SHEET + "sequence:\n  - primitive: lib/a\n"
+                          "    place: {translation: [0, 0, 0.1]}\n"))
+
+
+def test_via_points_inside_a_box(lib_dir):
+    text = HEAD + ("cell:\n  boxes:\n    - {name: block, size: [0.2, 0.2, 0.2]}\n"
+                   "sequence:\n  - primitive: lib/a\n  - primitive: lib/b\n"
+                   "    place: {translation: [0, 0, 0.3]}\n")
+    with pytest.raises(ShowFileError) as info:
+        check_show(write_show(lib_dir, text))
+    assert (info.value.key, info.value.line) == ("sequence[0].place", 8)
+    assert "inside the box 'block'" in str(info.value)
+    assert "[tool, block] in cell.contact_allowed" in str(info.value)
+    allowed = text.replace("cell:\n", "cell:\n  contact_allowed: [[block, tool]]\n")
+    check_show(write_show(lib_dir, allowed))
