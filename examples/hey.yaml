@@ -13,7 +13,10 @@ tool:
   xyz: [0, 0, 0.10]                   # m: a 10 cm pen along the flange's z axis
   mass: 0.2                           # kg
 orientation:
-  rpy: [180, 0, 0]                    # degrees: the pen points down, into the sheet
+  # degrees, T in W: the pen points into the sheet, tilted 30° (its top toward the robot,
+  # as a hand holds it). Held vertical, the wrist passes a singularity (q5 = 0) over the
+  # sheet; tilted, the Jacobian's condition number stays below 10 and |q5| above 34°.
+  rpy: [210, 0, 0]
 ik: {mode: analytic, branch: offline}
 cell:
   boxes:

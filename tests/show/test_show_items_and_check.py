@@ -203,3 +203,22 @@ def test_via_points_inside_a_box(lib_dir):
     assert "[tool, block] in cell.contact_allowed" in str(info.value)
     allowed = text.replace("cell:\n", "cell:\n  contact_allowed: [[block, tool]]\n")
     check_show(write_show(lib_dir, allowed))
+
+
+@pytest.mark.skipif(not HEY.is_file(), reason="examples/hey.yaml not present")
+def test_hey_example_maps_to_joints_comfortably():
+    """The arm writes "hey" on one analytic IK branch, far from singularities (condition
+    number of J below 20, |q5| above 20°) and within its position and speed limits."""
+    from planner import robots
+    from planner.robots import map_trajectory
+    from planner.show.build import transform_trajectory
+    from planner.show.items import compose_show
+
+    show = load_show(HEY)
+    position = transform_trajectory(compose_show(show).trajectory, show.workspace.X_BW)
+    robot = robots.load(show.robot).with_tcp(show.tool.X_FT)
+    R_BT = show.workspace.X_BW[:3, :3] @ show.orientation.R_WT
+    joints = map_trajectory(robot, position, R_BT, dt=0.01)
+    assert joints.report.ok, joints.report.summary()
+    assert joints.condition.max() < 20
+    assert np.degrees(np.abs(joints.q[:, 4])).min() > 20
