@@ -16,8 +16,10 @@ Semantics (the choices the seed leaves open):
 - v̄ of Eq. 4.1 is computed on the primitives' *own* (placed, time-scaled) trajectories:
   it is the speed the transition should blend, and it then does not depend on the
   transition durations being optimized. J_V (Eq. 4.2) is evaluated on the transition
-  segment of the *composed* trajectory, normalized by max(|v̄|, s̄/20)² (s̄ the mean speed
-  over the same halves: guards loops, whose mean velocity can vanish).
+  segment of the *composed* trajectory, normalized by max(|v̄|, s̄/20, |Δx|/τ₀)² (s̄ the
+  mean speed over the same halves: guards loops, whose mean velocity can vanish; τ₀ the
+  Eq. 4.3 duration: guards holds, primitives that do not move). A transition with
+  nothing moving around it (two holds at one point) keeps its Eq. 4.3 duration.
 - Eq. 4.3 uses the velocities of the primitives' own trajectories at the two ends of the
   transition. When their mean is below s̄/10 (ends at rest: Eq. 4.3 would divide by ~0),
   the mean speed s̄ replaces it. Every transition lasts at least the shorter of the two
@@ -28,12 +30,15 @@ Methods (§4.4, Fig. 4.8–4.13): ``"assembly"`` (the primitives' own trajectori
 joined by point-to-point transitions with their neighbours' end states; non-fixed
 transition durations by Eq. 4.3), ``"approximated"`` (one MJTF, Eq. 4.3 durations),
 ``"optimized"`` (one MJTF, Eq. 4.1–4.2 durations solved for together by Newton's method
-on log durations with the exact adjoint gradient and Hessian) and ``"mjto"`` (every via time free,
-`planner.mj.mjto`, with the total duration of ``"optimized"`` and its times as the start).
+on log durations with the exact adjoint gradient and Hessian) and ``"mjto"`` (every via
+time free, `planner.mj.mjto`, with the total duration of ``"optimized"`` and its times as
+the start). The optimized criterion is Eq. 4.2 summed over every transition, fixed and
+approximated ones included: their J_V depends on the free durations through the states.
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -56,6 +61,9 @@ OPTIMIZED_RANGE = 100.0
 
 #: Fallback thresholds of Eq. 4.1/4.3 (fractions of the neighbours' mean speed s̄).
 APPROX_SPEED_FLOOR = 0.1
+
+#: Optimized transitions above which BLAS is held at one thread during the solve.
+SINGLE_THREAD_ABOVE = 8
 
 #: Iteration limit of the transition optimization (Newton).
 OPTIMIZE_MAX_ITERATIONS = 100
@@ -324,8 +332,16 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
                     approx[k - 1] for k in range(1, count)], dtype=float)
     vbar = np.array(vbar).reshape(-1, 3)
     sbar = np.array(sbar)
-    norm2 = np.maximum(np.linalg.norm(vbar, axis=1) if count > 1 else np.zeros(0),
-                       VBAR_FLOOR * sbar) ** 2
+    # Normalizer of J_V: |v̄|, at least s̄/20, at least the transition's own mean speed
+    # at its Eq. 4.3 duration. Zero only when nothing moves around the transition (two
+    # holds at one point): J_V is then undefined, and the transition keeps Eq. 4.3.
+    norm = np.maximum.reduce([np.linalg.norm(vbar, axis=1) if count > 1 else np.zeros(0),
+                              VBAR_FLOOR * sbar, np.array(dist) / np.array(approx)])
+    still = norm <= 0
+    for k in np.flatnonzero(still):
+        if modes[k] == "optimized":
+            modes[k] = "approximated"
+    norm2 = np.where(still, 1.0, norm) ** 2
     alphas = np.array(alphas)
     # Global via points.
     points = np.vstack([p.points for p in placed])
@@ -363,8 +379,11 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     info: dict = {}
     free = np.array([m == "optimized" for m in modes], dtype=bool)
     if method in ("optimized", "mjto") and free.any():
-        # One BLAS thread: the dense calls are small, and threads only add contention.
-        with threadpool_limits(limits=1, user_api="blas"):
+        # One BLAS thread: the dense calls are small, and threads only add contention
+        # (below a few transitions the limit costs more than it saves).
+        limit = (threadpool_limits(limits=1, user_api="blas")
+                 if free.sum() > SINGLE_THREAD_ABOVE else contextlib.nullcontext())
+        with limit:
             tau, info = _optimize(tau, free, durations, points, show_start, show_end,
                                   tseg, vbar, norm2, alphas)
     h = durations(tau)
@@ -374,7 +393,10 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     else:
         fac = Factored(h, points, show_start, show_end)
         trajectory = trajectory_from_states(times, fac.z, "banded")
-    if method == "mjto":
+    if method == "mjto" and np.all(points == points[0]) and np.all(
+            np.concatenate([*show_start, *show_end]) == 0):
+        info = {**info, "mjto": "skipped: nothing moves, every timing is optimal"}
+    elif method == "mjto":
         t_mjto = time.perf_counter()
         trajectory = mjto(points, times[-1], start=show_start, end=show_end, times=times,
                           method=mjto_method, starts="given")
@@ -437,18 +459,26 @@ def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alph
     lo, hi = u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)
     evaluations = 0
 
-    def fun(u, hessian=True):
+    def fun(u):
+        """Φ, its gradient in u, and a function giving its Hessian in u (computed only
+        for the points a Newton step is taken from)."""
         nonlocal evaluations
         evaluations += 1
         tau[free] = np.exp(u)
         fac = Factored(durations(tau), points, start, end)
-        out = transition_criterion(fac, tseg, vbar, norm2, alphas, hessian=hessian)
-        tf = tau[free]
-        g = (out[2] * tau)[free]
-        if not hessian:
-            return out[0], g, None
-        hess = out[3][np.ix_(free, free)] * np.outer(tf, tf) + np.diag(g)
-        return out[0], g, hess
+        phi, _, grad, hess_tau = transition_criterion(fac, tseg, vbar, norm2, alphas,
+                                                      hessian="lazy")
+        tf = tau[free].copy()
+        g = (grad * tau)[free]
+
+        cache = []
+
+        def hess():
+            if not cache:
+                cache.append(hess_tau()[np.ix_(free, free)] * np.outer(tf, tf) + np.diag(g))
+            return cache[0]
+
+        return phi, g, hess
 
     phi, g, hess = fun(u)
     phi0 = phi
@@ -464,7 +494,7 @@ def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alph
         if ga.size == 0 or np.max(np.abs(ga)) <= 1e-10 * phi:
             status, success = "gradient below tolerance", True
             break
-        ha = hess[np.ix_(act, act)]
+        ha = hess()[np.ix_(act, act)]
         scale = float(np.mean(np.abs(np.diag(ha)))) or 1.0
         while True:
             try:
