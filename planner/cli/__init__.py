@@ -46,10 +46,12 @@ def main():
 
 
 def _register() -> None:
-    from planner.cli import letters, trajectory, view
+    from planner.cli import build, check, letters, trajectory, view
 
     main.add_command(trajectory.command)
     main.add_command(letters.group)
+    main.add_command(check.command)
+    main.add_command(build.command)
     main.add_command(view.command)
 
 
