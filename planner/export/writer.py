@@ -1,8 +1,10 @@
-"""The one writer of the export: all files or none, never an overwrite without ``force``.
+"""The one writer of output folders (the export's and `planner build`'s): all files or
+none, never an overwrite without ``force``.
 
 `write_outputs` writes the new files into a temporary sibling of the output folder
 (carrying over, by hard link, the folder's other files, e.g. the build's
-``trajectory.csv``), then swaps the two folders. On Linux the swap is one atomic
+``trajectory.csv``; or, with ``replace``, none of them: the folder becomes exactly the new
+files), then swaps the two folders. On Linux the swap is one atomic
 ``renameat2(RENAME_EXCHANGE)``; elsewhere it is two renames and the window between them is
 the only moment the folder is absent. A stop before the swap leaves the previous outputs
 and at most a hidden ``.NAME.*.tmp`` folder beside them; after it, the complete new set.
@@ -23,16 +25,25 @@ _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
 
 
-def write_outputs(folder, files: dict, *, force: bool = False) -> list[Path]:
+def write_outputs(folder, files: dict, *, force: bool = False,
+                  replace: bool = False) -> list[Path]:
     """Write ``files`` ({file name: str | bytes}) into ``folder``, all or nothing.
 
     Text is written as UTF-8, exactly as given (no newline translation). The folder (and
     its parents) is created if absent. Returns the written paths, sorted.
 
+    Args:
+        folder: the output folder.
+        files: file name → contents.
+        force: allow overwriting existing files (with ``replace``: a non-empty folder).
+        replace: the folder's other files are not kept: it becomes exactly ``files``
+            (what `planner build` writes); a non-empty folder is replaced only with
+            ``force``.
+
     Raises:
         InputError: a file name with a path separator, a value neither str nor bytes,
-            ``folder`` not a directory, or a file that exists already and ``force`` is False
-            (nothing is written then).
+            ``folder`` not a directory, or a file that exists already (with ``replace``:
+            any file) and ``force`` is False (nothing is written then).
     """
     folder = Path(folder)
     data = {}
@@ -49,6 +60,9 @@ def write_outputs(folder, files: dict, *, force: bool = False) -> list[Path]:
     if folder.exists() and not folder.is_dir():
         raise InputError("exists and is not a folder", name="folder", value=str(folder))
     existing = folder.is_dir()
+    if existing and replace and not force and any(folder.iterdir()):
+        raise InputError("the build folder is not empty; pass --force to replace it",
+                         name="--out", value=str(folder))
     if existing and not force:
         clash = sorted(n for n in data if (folder / n).exists())
         if clash:
@@ -60,7 +74,7 @@ def write_outputs(folder, files: dict, *, force: bool = False) -> list[Path]:
         if existing:
             os.chmod(tmp, folder.stat().st_mode & 0o7777)
             for entry in sorted(folder.iterdir()):
-                if entry.name not in data:
+                if entry.name not in data and not replace:
                     _carry(entry, tmp / entry.name)
         else:
             umask = os.umask(0)

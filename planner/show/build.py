@@ -1,9 +1,10 @@
-"""Building a show (what ``planner build`` runs): compose, solve, write the build folder.
+"""Building a show (what ``planner build`` runs): compose, map to joints, check, export.
 
 `build_show(show, out)` checks what can be checked without solving (`planner.show.check`),
 composes the show's items with `planner.compose` in the workspace frame W, time-scales it
-by ``speed`` (§4.5: exact), maps it into the robot's base frame B
-(p_B = X_BW·p_W; velocities, accelerations and jerks turn by R_BW) and writes:
+by ``speed`` (§4.5: exact), expresses it in the robot's base frame B (p_B = X_BW·p_W;
+velocities, accelerations and jerks turn by R_BW) and runs the stages of
+`planner.show.stages`: joints and limits, collisions, export, plots, preview. It writes:
 
 - ``trajectory.csv``: ``t,x,y,z,vx,vy,vz,ax,ay,az,jx,jy,jz`` every ``outputs.step`` s
   (s, m, m/s, m/s², m/s³), the TCP in B;
@@ -11,26 +12,23 @@ by ``speed`` (§4.5: exact), maps it into the robot's base frame B
   index of the composed item it belongs to (a text's letters are items of their own), its
   label, and the kind of the segment that starts there (``primitive`` or ``transition``;
   ``end`` for the last point);
-- ``report.json``: method, duration, via points, jerk cost, solve time, robot, files, and
-  more (see `build_show`); with ``compare`` every method's jerk cost, duration and solve
-  time under ``methods``.
+- the stages' files (``joints.csv``, the program, ``trajectory.xml``, ``limits.txt``,
+  ``*.png``, ``preview.html``);
+- ``report.json``: method, duration, via points, jerk cost, robot, files, the stages'
+  figures (see `build_show`); no wall times, so that the same show with the same options
+  gives the same bytes;
+- ``timings.json``: the wall times (``solve_seconds``, each stage's seconds), the only
+  file that differs between two identical builds.
 
-Later stages (joint mapping, export, preview) plug in as `Stage` functions that add files
-and report entries to the `BuildContext`; without them the build stops after the Cartesian
-stage and says so. The folder is written all at once: into a temporary sibling folder,
-then swapped in, so that a build stopped midway leaves the previous outputs or the
-complete new ones, never a mixture.
+The folder is written all at once (`planner.export.write_outputs` with ``replace``): into
+a temporary sibling folder, then swapped in, so that a build stopped midway (or by an
+error of any stage) leaves the previous outputs or the complete new ones, never a mixture.
 """
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import io
 import json
-import os
-import shutil
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -50,6 +48,8 @@ VIA_UNITS = ("# via points in the robot base frame B; t in s; x,y,z in m; item: 
              "the composed item; kind: the segment that starts here")
 #: Significant digits of the CSV numbers.
 DIGITS = 12
+#: The file of wall times (excluded from the byte-identical rebuild guarantee).
+TIMINGS_FILE = "timings.json"
 
 
 @dataclass
@@ -58,13 +58,22 @@ class BuildContext:
 
     Attributes:
         show: the `Show`.
-        composition: the composed, time-scaled `planner.compose.Composition` (in W).
+        composition: the composed, time-scaled `planner.compose.Composition` (in W); a
+            stage may replace it (``--fit-limits`` slows it down).
         X_BW: pose of W in B, 4×4, m.
         speed: the time-scale factor applied (2 = twice as fast).
         files: file name → contents (str or bytes) to write into the build folder.
-        report: the report.json dictionary.
+        report: the report.json dictionary (no wall times).
         stages: names of the stages done so far.
         progress: ``progress(message)``, or ``None``.
+        out: the build folder; refused_folder: where a refused build's limit report goes.
+        fit_limits, plots, preview: the build's options.
+        timestamp: the programs' date when ``SOURCE_DATE_EPOCH`` is unset (s since epoch).
+        compared: with ``--compare``, method → its composition (time-scaled, in W).
+        timings: wall times (s) for timings.json.
+        robot, limits, joints, collisions: left by the stages (the `Robot` with the
+            show's TCP, the `Limits` checked, the `JointTrajectory`, the
+            `CollisionReport`).
     """
 
     show: Show
@@ -75,6 +84,28 @@ class BuildContext:
     report: dict = field(default_factory=dict)
     stages: list = field(default_factory=list)
     progress: Callable[[str], None] | None = None
+    out: Path | None = None
+    fit_limits: bool = False
+    plots: bool = True
+    preview: bool = True
+    timestamp: float | None = None
+    compared: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    robot: object = None
+    limits: object = None
+    joints: object = None
+    collisions: object = None
+    limit_text_extra: str | None = None
+
+    @property
+    def refused_folder(self) -> Path:
+        """``<out>.refused``: the limit report of a refused build (a diagnostic)."""
+        out = Path(self.out if self.out is not None else "build")
+        return out.parent / f"{out.name}.refused"
+
+    def transform(self, trajectory):
+        """A trajectory in W expressed in B (`transform_trajectory`)."""
+        return transform_trajectory(trajectory, self.X_BW)
 
     def position_in_base(self):
         """The TCP trajectory in B (`planner.mj.Trajectory`, m, from 0 s)."""
@@ -83,8 +114,18 @@ class BuildContext:
 
 #: A stage: takes the context, adds files and report entries, appends its name.
 Stage = Callable[[BuildContext], None]
-#: The stages after the Cartesian one (joints, export, preview plug in here).
-DEFAULT_STAGES: tuple[Stage, ...] = ()
+
+
+def default_stages(*, plots: bool = True, preview: bool = True) -> tuple[Stage, ...]:
+    """joints, collisions, export, then plots and preview unless switched off."""
+    from planner.show import stages as s
+
+    out = [s.joint_stage, s.collision_stage, s.export_stage]
+    if plots:
+        out.append(s.plots_stage)
+    if preview:
+        out.append(s.preview_stage)
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -95,9 +136,11 @@ class BuildResult:
         folder: the build folder.
         files: the file names written, in order.
         report: the report.json contents.
-        composition: the composed, time-scaled composition (in W).
+        composition: the composition performed (in W; slowed down by --fit-limits).
         stages: the stages done (``"cartesian"`` first).
         seconds: wall time of the build, s.
+        timings: the timings.json contents (``stages``: name → s).
+        joints: the `JointTrajectory` (None without the joint stage).
     """
 
     folder: Path
@@ -106,17 +149,42 @@ class BuildResult:
     composition: object
     stages: tuple[str, ...]
     seconds: float
+    timings: dict = field(default_factory=dict)
+    joints: object = None
 
     def summary(self) -> str:
-        """A few lines: what was built, the figures, and where the build stopped."""
+        """What was built, the figures, and a table of the stages with their times."""
         r = self.report
         lines = [f"built {r['show']} → {self.folder}: {r['items']} item(s), "
                  f"{r['via_points']} via points, {r['duration']:.4g} s at speed "
                  f"{r['speed']:g} (method {r['method']}, jerk cost {r['jerk_cost']:.6g} "
-                 f"m²/s⁵); wrote {', '.join(self.files)}"]
+                 f"m²/s⁵)"]
         for name, m in r.get("methods", {}).items():
             lines.append(f"  {name:>12}: jerk cost {m['jerk_cost']:.6g} m²/s⁵, "
                          f"duration {m['duration']:.4g} s")
+        if "slow_down" in r:
+            lines.append("  --fit-limits: " + r["slow_down"]["summary"])
+        stage_times = self.timings.get("stages", {})
+        if stage_times:
+            lines.append("  stage        seconds")
+            for name, sec in stage_times.items():
+                lines.append(f"  {name:<12} {sec:7.2f}")
+            lines.append(f"  {'total':<12} {self.seconds:7.2f}")
+        limits = r.get("limits")
+        if limits:
+            ratios = ", ".join(f"{k} {v:.2f}" for k, v in limits["peak_ratio"].items())
+            lines.append(f"  limit margins (peak |value|/limit): {ratios or 'none checked'}"
+                         f"; position margin {limits['position_margin_deg']:.1f}°")
+            if limits["unchecked"]:
+                lines.append(f"  not checked: {', '.join(limits['unchecked'])}")
+        col = r.get("collisions")
+        if col and col["min_clearance"] is not None:
+            pair = col["min_clearance_pair"]
+            lines.append(f"  smallest clearance {col['min_clearance'] * 1e3:.1f} mm at "
+                         f"t={col['min_clearance_time']:.3f} s ({pair[0]} and {pair[1]})")
+        for note in r.get("notes", ()):
+            lines.append(f"  note: {note}")
+        lines.append(f"  wrote {', '.join(self.files)}")
         if r.get("stopped_after"):
             lines.append(r["stopped_after"])
         return "\n".join(lines)
@@ -124,49 +192,62 @@ class BuildResult:
 
 def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
                force: bool = False, progress: Callable[[str], None] | None = None,
-               stages: tuple[Stage, ...] | None = None) -> BuildResult:
+               stages: tuple[Stage, ...] | None = None, fit_limits: bool = False,
+               plots: bool = True, preview: bool = True) -> BuildResult:
     """Build ``show`` into the folder ``out``.
 
     Args:
         show: a loaded `Show` (`planner.show.load_show`).
         out: the build folder; created, or replaced when ``force`` (a non-empty folder is
             never overwritten without it).
-        compare: also compose with every method and record ``methods`` in the report.
+        compare: also compose with every method and record ``methods`` in the report (and
+            plot them).
         speed: perform the show ``speed`` times as fast (2: twice as fast, half the
             duration; exact time scaling, §4.5).
         force: replace a non-empty ``out``.
-        progress: called with a short message as each stage starts.
-        stages: the stages after the Cartesian one (default `DEFAULT_STAGES`).
+        progress: called with a short message as each step starts.
+        stages: the stages after the Cartesian one (default `default_stages`).
+        fit_limits: slow the show down (exact time scaling) until every checked limit
+            holds, instead of refusing it.
+        plots, preview: write the PNG plots / preview.html (with the default stages).
 
     Returns:
         the `BuildResult`.
 
     Raises:
         InputError: an unusable ``out`` or ``speed``, a show that fails the checks.
-        PlannerError: the composition or a later stage failed (nothing is written).
+        LimitError, CollisionError, UnreachableError, SingularityError, SolverError: a
+            stage failed (nothing is written into ``out``).
     """
     from planner.compose import METHODS
     from planner.show.check import check_items
     from planner.show.items import compose_show, show_items
     from planner.show.loader import ShowFileErrors
+    from planner.show.stages import show_timestamp
 
     began = time.perf_counter()
     out = Path(out)
     _check_out(out, show, force)
     speed = _speed(speed)
     say = progress or (lambda message: None)
+    clock = {}
+    lap = time.perf_counter()
     say("checking")
     items = show_items(show)
     _, problems = check_items(show, items)
     if problems:
         raise problems[0] if len(problems) == 1 else ShowFileErrors(problems)
+    clock["check"] = time.perf_counter() - lap
+    lap = time.perf_counter()
     say(f"composing ({show.method})")
     composition = compose_show(show, items)
     scaled = composition.scaled(speed) if speed != 1.0 else composition
     X_BW = np.array(show.workspace.X_BW)
     ctx = BuildContext(show=show, composition=scaled, X_BW=X_BW, speed=speed,
-                       progress=progress)
+                       progress=progress, out=out, fit_limits=fit_limits, plots=plots,
+                       preview=preview, timestamp=show_timestamp(show))
     methods = {}
+    solve_seconds = {}
     if compare:
         for method in METHODS:
             if method == show.method:
@@ -175,29 +256,55 @@ def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
                 say(f"composing ({method}, for --compare)")
                 other = compose_show(show, items, method=method)
                 other = other.scaled(speed) if speed != 1.0 else other
+            ctx.compared[method] = other
             methods[method] = {"jerk_cost": float(other.jerk_cost),
-                               "duration": float(other.duration),
-                               "solve_seconds": float(other.solve_seconds)}
-    say("writing the Cartesian outputs")
-    ctx.files["trajectory.csv"] = trajectory_csv(scaled, X_BW, show.outputs.step)
-    ctx.files["via_points.csv"] = via_points_csv(scaled, X_BW)
+                               "duration": float(other.duration)}
+            solve_seconds[method] = float(other.solve_seconds)
+    clock["compose"] = time.perf_counter() - lap
     ctx.stages.append("cartesian")
-    ctx.report.update(_report(show, scaled, items, speed, X_BW, methods))
-    for stage in (DEFAULT_STAGES if stages is None else stages):
+    chosen = default_stages(plots=plots, preview=preview) if stages is None else stages
+    for stage in chosen:
+        lap = time.perf_counter()
         stage(ctx)
+        name = getattr(stage, "stage_name", getattr(stage, "__name__", "stage"))
+        clock[name] = clock.get(name, 0.0) + time.perf_counter() - lap
+    final = ctx.composition
+    say("writing the Cartesian outputs")
+    lap = time.perf_counter()
+    files = {"trajectory.csv": trajectory_csv(final, X_BW, show.outputs.step),
+             "via_points.csv": via_points_csv(final, X_BW), **ctx.files}
+    report = _report(show, final, items, ctx.speed, X_BW, methods)
+    report.update(ctx.report)
     if ctx.stages == ["cartesian"]:
-        ctx.report["stopped_after"] = ("stopped after the Cartesian stage: joint mapping, "
-                                       "limit checks, export and preview are not plugged "
-                                       "in yet")
-    names = [*ctx.files, "report.json"]
-    ctx.report["files"] = names
-    ctx.report["stages"] = list(ctx.stages)
-    ctx.files["report.json"] = json.dumps(ctx.report, indent=2, ensure_ascii=False) + "\n"
+        report["stopped_after"] = ("stopped after the Cartesian stage (no joint, export "
+                                   "or preview stage was given)")
+    names = [*files, "report.json", TIMINGS_FILE]
+    report["files"] = names
+    report["stages"] = list(ctx.stages)
+    files["report.json"] = json.dumps(report, indent=2, ensure_ascii=False) + "\n"
+    clock["write"] = time.perf_counter() - lap
+    timings = {"note": "wall times, s (the only file that differs between two identical "
+                       "builds)",
+               "solve_seconds": float(final.solve_seconds),
+               "stages": clock, **ctx.timings}
+    if solve_seconds:
+        timings["methods_solve_seconds"] = solve_seconds
+    lap = time.perf_counter()
     say(f"writing {out}")
-    write_folder(out, ctx.files, force=force)
-    return BuildResult(folder=out, files=tuple(names), report=ctx.report,
-                       composition=scaled, stages=tuple(ctx.stages),
-                       seconds=time.perf_counter() - began)
+    timings["total"] = time.perf_counter() - began
+    files[TIMINGS_FILE] = json.dumps(timings, indent=2) + "\n"
+    from planner.export.writer import write_outputs
+
+    write_outputs(out, files, force=force, replace=True)
+    if ctx.stages != ["cartesian"] and ctx.refused_folder.is_dir():
+        import shutil
+
+        shutil.rmtree(ctx.refused_folder, ignore_errors=True)
+    clock["write"] += time.perf_counter() - lap
+    return BuildResult(folder=out, files=tuple(names), report=report,
+                       composition=final, stages=tuple(ctx.stages),
+                       seconds=time.perf_counter() - began, timings=timings,
+                       joints=ctx.joints)
 
 
 # ------------------------------------------------------------------------------ outputs
@@ -262,7 +369,6 @@ def _report(show, composition, items, speed, X_BW, methods) -> dict:
         "via_points": int(len(composition.via_times)),
         "items": len(items.items),
         "jerk_cost": float(composition.jerk_cost),
-        "solve_seconds": float(composition.solve_seconds),
         "step": show.outputs.step,
         "frame": "robot base B (X_BW applied)",
         "X_BW": (np.asarray(X_BW) + 0.0).tolist(),
@@ -310,72 +416,6 @@ def _check_out(out: Path, show: Show, force: bool) -> None:
                          name="--out", value=str(out))
 
 
-def write_folder(out, files: dict, *, force: bool = False) -> None:
-    """Write ``files`` (name → str | bytes) as the folder ``out``, all or nothing.
-
-    The files go into a temporary sibling folder first; that folder then takes ``out``'s
-    place (an atomic exchange where the system has one, else two renames), and the old
-    contents are deleted. A non-empty ``out`` is replaced only with ``force``.
-    """
-    out = Path(out)
-    parent = out.parent if str(out.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    if out.is_dir() and any(out.iterdir()) and not force:
-        raise InputError("the build folder is not empty; pass --force to replace it",
-                         name="--out", value=str(out))
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".new", dir=parent))
-    try:
-        for name, content in files.items():
-            if Path(name).name != name:
-                raise InputError("output file names have no folders", name="files",
-                                 value=name)
-            data = content.encode("utf-8") if isinstance(content, str) else content
-            with open(tmp / name, "wb") as handle:
-                handle.write(data)
-                handle.flush()
-                os.fsync(handle.fileno())
-        os.chmod(tmp, 0o777 & ~_umask())
-        if not out.exists():
-            os.replace(tmp, out)
-            return
-        if not any(out.iterdir()):
-            out.rmdir()
-            os.replace(tmp, out)
-            return
-        if _exchange(tmp, out):
-            shutil.rmtree(tmp)      # tmp now holds the old outputs
-            return
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=parent))
-        old.rmdir()
-        os.replace(out, old)
-        os.replace(tmp, out)
-        shutil.rmtree(old)
-    except BaseException:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _exchange(a: Path, b: Path) -> bool:
-    """Swap two paths atomically (Linux renameat2 RENAME_EXCHANGE); False if unavailable."""
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
-        renameat2 = libc.renameat2
-    except (OSError, AttributeError):
-        return False
-    AT_FDCWD, RENAME_EXCHANGE = -100, 2
-    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
-                          ctypes.c_uint]
-    result = renameat2(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE)
-    return result == 0
-
-
-__all__ = ["BuildContext", "BuildResult", "DEFAULT_STAGES", "Stage", "TRAJECTORY_COLUMNS",
-           "VIA_COLUMNS", "build_show", "transform_trajectory", "trajectory_csv",
-           "via_points_csv", "write_folder"]
+__all__ = ["TIMINGS_FILE", "BuildContext", "BuildResult", "Stage", "TRAJECTORY_COLUMNS",
+           "VIA_COLUMNS", "build_show", "default_stages", "transform_trajectory",
+           "trajectory_csv", "via_points_csv"]
