@@ -1,12 +1,28 @@
-"""``planner build SHOW.yaml --out DIR``: compose and solve a show, write its outputs."""
+"""``planner build SHOW.yaml --out DIR``: compose, map to joints, check, export, preview."""
 
 from __future__ import annotations
-
-import sys
 
 import click
 
 from planner.cli import handle_errors
+
+
+def progress_printer(command: str, *, quiet: bool, verbose: bool):
+    """``progress(message)`` printing ``planner COMMAND: message…`` on stderr when stderr
+    is a terminal (always with ``verbose``, never with ``quiet``), with the seconds since
+    the previous message; or ``None``."""
+    import sys
+    import time
+
+    if quiet or not (verbose or sys.stderr.isatty()):
+        return None
+    began = [time.perf_counter()]
+
+    def progress(message):
+        now = time.perf_counter()
+        click.echo(f"planner {command}: [{now - began[0]:6.2f} s] {message}…", err=True)
+
+    return progress
 
 
 @click.command("build")
@@ -15,23 +31,38 @@ from planner.cli import handle_errors
               help="The build folder (created; a non-empty one needs --force).")
 @click.option("--compare", is_flag=True,
               help="Also compose with every method (assembly, approximated, optimized, "
-                   "mjto) and record their jerk costs and durations in report.json.")
+                   "mjto): their jerk costs and durations in report.json, compare.png.")
 @click.option("--speed", type=float, default=1.0, show_default=True,
               help="Perform the show FACTOR times as fast (2: half the duration).")
+@click.option("--fit-limits", is_flag=True,
+              help="Slow the show down (exact time scaling) until every checked joint "
+                   "limit holds, instead of refusing it.")
+@click.option("--no-plots", is_flag=True, help="Do not write the PNG plots.")
+@click.option("--no-preview", is_flag=True, help="Do not write preview.html.")
 @click.option("--force", is_flag=True, help="Replace a non-empty build folder.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+@click.option("-v", "--verbose", is_flag=True,
+              help="Progress even when stderr is not a terminal, and the limit report.")
 @handle_errors
-def command(show, out, compare, speed, force):
-    """Build SHOW: check it, compose its primitives into one minimum-jerk motion, and
-    write trajectory.csv, via_points.csv and report.json into the folder OUT (the TCP in
-    the robot's base frame). The folder is replaced all at once: a stopped build leaves
-    the previous outputs or the complete new ones."""
+def command(show, out, compare, speed, fit_limits, no_plots, no_preview, force, quiet,
+            verbose):
+    """Build SHOW: check it, compose its primitives into one minimum-jerk motion, map it
+    to joints, check limits and collisions, and write into the folder OUT the TCP
+    trajectory, the joints, the controller program (FANUC .ls / ABB .mod),
+    trajectory.xml, limits.txt, plots and preview.html. A limit violation, a collision,
+    an unreachable pose or a singularity stops the build (exit 1) before anything is
+    written. The folder is replaced all at once: a stopped build leaves the previous
+    outputs or the complete new ones."""
     from planner.show import load_show
     from planner.show.build import build_show
 
-    def progress(message):
-        if sys.stderr.isatty():
-            click.echo(f"planner build: {message}…", err=True)
-
+    if quiet and verbose:
+        raise click.UsageError("--quiet and --verbose exclude each other")
     result = build_show(load_show(show), out, compare=compare, speed=speed, force=force,
-                        progress=progress)
-    click.echo(result.summary())
+                        progress=progress_printer("build", quiet=quiet, verbose=verbose),
+                        fit_limits=fit_limits, plots=not no_plots,
+                        preview=not no_preview)
+    if verbose and result.joints is not None:
+        click.echo(result.joints.report.summary())
+    if not quiet:
+        click.echo(result.summary())

@@ -1,8 +1,8 @@
-"""``planner view``: preview a finished build folder in MeshCat (live or as one HTML)."""
+"""``planner view``: preview a build folder, or a show file built on the fly, in MeshCat
+(live or as one HTML)."""
 
 from __future__ import annotations
 
-import sys
 import time
 
 import click
@@ -11,38 +11,77 @@ from planner.cli import handle_errors
 
 
 @click.command("view")
-@click.argument("build_dir", type=click.Path(exists=True, file_okay=False))
+@click.argument("source", metavar="BUILD_DIR|SHOW.yaml", type=click.Path(exists=True))
 @click.option("--port", type=click.IntRange(1024, 65535), default=None,
               help="Serve on this localhost port (default: the first free one of "
                    "7000-7099).")
 @click.option("--html", "html", type=click.Path(dir_okay=False), default=None,
               help="Write a self-contained HTML preview to this file instead of serving.")
-@click.option("--force", is_flag=True, help="Replace an existing --html file.")
+@click.option("-o", "--out", type=click.Path(file_okay=False), default=None,
+              help="With a show file: build into this folder (default: a temporary one, "
+                   "deleted afterwards).")
+@click.option("--force", is_flag=True,
+              help="Replace an existing --html file (and a non-empty --out folder).")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (and the URL).")
+@click.option("-v", "--verbose", is_flag=True,
+              help="Progress even when stderr is not a terminal.")
 @handle_errors
-def command(build_dir, port, html, force):
+def command(source, port, html, out, force, quiet, verbose):
     """Animate the robot of BUILD_DIR (joints.csv, report.json; trajectory.csv and
-    via_points.csv drawn when present) in MeshCat.
+    via_points.csv drawn when present) in MeshCat. Given a show file instead, build it
+    first (as `planner build --no-plots --no-preview`, into --out or a temporary folder).
 
     Without --html, serves the scene on localhost only and prints the URL; open it in a
     browser, play the motion from "Open Controls" → Animations, stop with Ctrl-C. With
     --html FILE, writes one HTML file that opens offline (append ?t=SECONDS to its URL to
     pause the animation at that time).
     """
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from planner.cli.build import progress_printer
     from planner.viz.view import load_build, view_build
 
     if html is not None and port is not None:
         raise click.UsageError("--port serves live; it cannot be combined with --html")
+    if quiet and verbose:
+        raise click.UsageError("--quiet and --verbose exclude each other")
     began = time.perf_counter()
-    build = load_build(build_dir)
-    click.echo(f"{build_dir}: {build.robot}, {build.times.size} joint samples over "
-               f"{build.times[-1] - build.times[0]:.3f} s"
-               + (f"; not found: {', '.join(build.missing)}" if build.missing else ""))
-    if html is not None and sys.stderr.isatty():
-        click.echo("writing the preview…", err=True)
-    result = view_build(build_dir, html=html, port=port, force=force)
-    if html is not None:
-        size = result.stat().st_size
-        click.echo(f"wrote {result} ({size / 1e6:.1f} MB) in "
-                   f"{time.perf_counter() - began:.1f} s")
-    else:
-        click.echo("stopped")
+    progress = progress_printer("view", quiet=quiet, verbose=verbose)
+    temporary = None
+    folder = Path(source)
+    if folder.is_file():
+        from planner.show import load_show
+        from planner.show.build import build_show
+
+        if out is None:
+            temporary = Path(tempfile.mkdtemp(prefix="planner-view-"))
+            out = temporary / "build"
+        result = build_show(load_show(folder), out, force=force, progress=progress,
+                            plots=False, preview=False)
+        if not quiet:
+            click.echo(f"built {source} → {out} in {result.seconds:.1f} s")
+        folder = Path(out)
+    elif out is not None:
+        raise click.UsageError("--out is for a show file; BUILD_DIR is already built")
+    try:
+        build = load_build(folder)
+        if not quiet:
+            click.echo(f"{folder}: {build.robot}, {build.times.size} joint samples over "
+                       f"{build.times[-1] - build.times[0]:.3f} s"
+                       + (f"; not found: {', '.join(build.missing)}" if build.missing
+                          else ""))
+        if html is not None and progress is not None:
+            progress("writing the preview")
+        result = view_build(folder, html=html, port=port, force=force)
+        if html is not None:
+            if not quiet:
+                size = result.stat().st_size
+                click.echo(f"wrote {result} ({size / 1e6:.1f} MB) in "
+                           f"{time.perf_counter() - began:.1f} s")
+        elif not quiet:
+            click.echo("stopped")
+    finally:
+        if temporary is not None:
+            shutil.rmtree(temporary, ignore_errors=True)

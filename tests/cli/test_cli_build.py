@@ -1,8 +1,10 @@
 """``planner build``: the build folder's files parse back and agree with each other and
-with the library call; --speed scales time exactly; --force and atomic replacement."""
+with the library call; --speed scales time exactly; --force and atomic replacement (the
+end-to-end stages on hey.yaml: tests/show/test_show_pipeline.py)."""
 
 import csv
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -19,16 +21,24 @@ from _showlib import SMALL, write_library, write_show  # noqa: E402
 
 from planner.cli import main  # noqa: E402
 from planner.show import load_show  # noqa: E402
+from planner.export import write_outputs  # noqa: E402
 from planner.show.build import (  # noqa: E402
     TRAJECTORY_COLUMNS,
     VIA_COLUMNS,
     build_show,
-    write_folder,
 )
 
 HEY = ROOT / "examples" / "hey.yaml"
-REPORT_KEYS = {"method", "duration", "via_points", "jerk_cost", "solve_seconds", "robot",
-               "files"}
+REPORT_KEYS = {"method", "duration", "via_points", "jerk_cost", "robot", "files", "tool",
+               "sheet", "boxes", "limits", "collisions", "joints"}
+FILES = ["SHOW.ls", "joints.csv", "joints.png", "limits.txt", "preview.html", "report.json",
+         "tcp.png", "timings.json", "trajectory.csv", "trajectory.xml", "via_points.csv"]
+
+
+def without_times(text):
+    """A summary without its wall times (the stage table's lines and the total)."""
+    return "\n".join(line for line in text.splitlines()
+                     if not re.fullmatch(r"\s+\S+\s+\d+\.\d\d", line))
 
 
 def run(*args):
@@ -66,21 +76,29 @@ def built(tmp_path_factory):
 def test_files_and_report_keys(built):
     folder, path, cli, lib = built
     out = folder / "cli"
-    assert sorted(p.name for p in out.iterdir()) == ["report.json", "trajectory.csv",
-                                                     "via_points.csv"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(FILES + ["compare.png"])
     report = json.loads((out / "report.json").read_text(encoding="utf-8"))
     assert REPORT_KEYS <= set(report)
-    assert report["files"] == ["trajectory.csv", "via_points.csv", "report.json"]
+    assert report["files"][:2] == ["trajectory.csv", "via_points.csv"]
+    assert report["files"][-2:] == ["report.json", "timings.json"]
+    assert sorted(report["files"]) == sorted(FILES + ["compare.png"])
+    assert report["stages"] == ["cartesian", "joints", "collisions", "export", "plots",
+                                "preview"]
+    # Wall times live in timings.json only.
+    timings = json.loads((out / "timings.json").read_text(encoding="utf-8"))
+    assert timings["solve_seconds"] >= 0 and set(timings["methods_solve_seconds"]) == set(
+        report["methods"])
+    assert "solve_seconds" not in report
     assert report["robot"] == "fanuc_lrmate200ic"
     assert report["method"] == "optimized"
     assert set(report["methods"]) == {"assembly", "approximated", "optimized", "mjto"}
     for m in report["methods"].values():
-        assert set(m) == {"jerk_cost", "duration", "solve_seconds"}
+        assert set(m) == {"jerk_cost", "duration"}
     # MJTO optimizes the via times of the whole: its jerk is the least at its duration.
     assert report["methods"]["mjto"]["jerk_cost"] <= report["methods"]["optimized"][
         "jerk_cost"] * (1 + 1e-9)
     assert report["methods"]["optimized"]["jerk_cost"] == report["jerk_cost"]
-    assert "stopped after the Cartesian stage" in cli.output
+    assert "stopped after" not in cli.output
 
 
 def test_trajectory_columns_and_sampling(built):
@@ -153,35 +171,39 @@ def test_trajectory_is_in_the_base_frame(built):
 
 def test_cli_output_equals_the_library_call(built):
     folder, path, cli, lib = built
-    assert cli.output == lib.summary().replace(str(folder / "lib_out"),
-                                               str(folder / "cli")) + "\n"
-    for name in ("trajectory.csv", "via_points.csv"):
-        assert (folder / "cli" / name).read_bytes() == (folder / "lib_out" / name).read_bytes()
-    a = json.loads((folder / "cli" / "report.json").read_text(encoding="utf-8"))
-    b = json.loads((folder / "lib_out" / "report.json").read_text(encoding="utf-8"))
-    for report in (a, b):
-        report.pop("solve_seconds")
-        for m in report["methods"].values():
-            m.pop("solve_seconds")
-    assert a == b
+    assert without_times(cli.output) == without_times(lib.summary().replace(
+        str(folder / "lib_out"), str(folder / "cli")))
+    assert "  stage        seconds" in cli.output
+    for name in lib.files:
+        if name != "timings.json":
+            assert (folder / "cli" / name).read_bytes() == \
+                (folder / "lib_out" / name).read_bytes(), name
 
 
-def test_speed_two_halves_the_duration_exactly(built, tmp_path):
+def test_speed_scales_time_exactly(built, tmp_path):
+    """--speed 1.2 (the small show's peak joint speed is 0.81 of its limit: 2× would be
+    refused): durations ÷ 1.2, jerk cost × 1.2⁵, joint speeds × 1.2, same via points."""
     folder, path, cli, lib = built
-    fast = run("build", str(path), "--out", str(tmp_path / "fast"), "--speed", "2")
+    f = 1.2
+    fast = run("build", str(path), "--out", str(tmp_path / "fast"), "--speed", str(f),
+               "--no-plots", "--no-preview")
     assert fast.exit_code == 0, fast.output
     slow = json.loads((folder / "cli" / "report.json").read_text(encoding="utf-8"))
     report = json.loads((tmp_path / "fast" / "report.json").read_text(encoding="utf-8"))
-    assert report["speed"] == 2.0
-    assert report["duration"] == pytest.approx(slow["duration"] / 2, rel=1e-14)
-    assert report["jerk_cost"] == pytest.approx(slow["jerk_cost"] * 2**5, rel=1e-9)
+    assert report["speed"] == f
+    assert report["duration"] == pytest.approx(slow["duration"] / f, rel=1e-14)
+    assert report["jerk_cost"] == pytest.approx(slow["jerk_cost"] * f**5, rel=1e-9)
+    # Joint speeds scale by f exactly (same path, time divided by f).
+    ratio = report["limits"]["peak_ratio"]["velocity"] / slow["limits"]["peak_ratio"][
+        "velocity"]
+    assert ratio == pytest.approx(f, rel=2e-3)
     via_slow = read_via(folder / "cli" / "via_points.csv")
     via_fast = read_via(tmp_path / "fast" / "via_points.csv")
-    assert_allclose([float(r[0]) for r in via_fast], [float(r[0]) / 2 for r in via_slow],
+    assert_allclose([float(r[0]) for r in via_fast], [float(r[0]) / f for r in via_slow],
                     rtol=1e-11, atol=1e-12)
     assert [r[1:] for r in via_fast] == [r[1:] for r in via_slow]
     data = read_trajectory(tmp_path / "fast" / "trajectory.csv")
-    assert data[-1, 0] == pytest.approx(slow["duration"] / 2, rel=1e-11)
+    assert data[-1, 0] == pytest.approx(slow["duration"] / f, rel=1e-11)
 
 
 @pytest.mark.parametrize("speed", ["0", "-1", "nan", "1000"])
@@ -202,14 +224,16 @@ def test_force_rules(built, tmp_path):
     assert refused.exit_code == 2
     assert "not empty; pass --force" in refused.output
     assert sorted(p.name for p in out.iterdir()) == ["old.txt"]
-    forced = run("build", str(path), "--out", str(out), "--force")
+    forced = run("build", str(path), "--out", str(out), "--force", "--no-plots",
+                 "--no-preview")
     assert forced.exit_code == 0, forced.output
-    assert sorted(p.name for p in out.iterdir()) == ["report.json", "trajectory.csv",
-                                                     "via_points.csv"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        set(FILES) - {"tcp.png", "joints.png", "preview.html"})
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
     empty = tmp_path / "empty"
     empty.mkdir()
-    assert run("build", str(path), "--out", str(empty)).exit_code == 0
+    assert run("build", str(path), "--out", str(empty), "--no-plots",
+               "--no-preview").exit_code == 0
     afile = tmp_path / "file"
     afile.write_text("x", encoding="utf-8")
     result = run("build", str(path), "--out", str(afile), "--force")
@@ -225,15 +249,26 @@ def test_never_replaces_the_inputs(built):
     assert path.is_file() and (folder / "lib" / "library.json").is_file()
 
 
-def test_a_write_stopped_midway_leaves_the_previous_outputs(tmp_path):
+def test_a_write_stopped_midway_leaves_the_previous_outputs(tmp_path, monkeypatch):
+    from planner.export import writer
+
     out = tmp_path / "out"
-    write_folder(out, {"a.txt": "old a", "b.txt": "old b"})
-    with pytest.raises(TypeError):
-        write_folder(out, {"a.txt": "new a", "b.txt": object()}, force=True)
+    write_outputs(out, {"a.txt": "old a", "b.txt": "old b"}, replace=True)
+    real = writer._write_file
+
+    def stop_at_b(path, data):
+        if path.name == "b.txt":
+            raise KeyboardInterrupt
+        real(path, data)
+
+    monkeypatch.setattr(writer, "_write_file", stop_at_b)
+    with pytest.raises(KeyboardInterrupt):
+        write_outputs(out, {"a.txt": "new a", "b.txt": "new b"}, force=True, replace=True)
+    monkeypatch.undo()
     assert {p.name: p.read_text(encoding="utf-8") for p in out.iterdir()} == {
         "a.txt": "old a", "b.txt": "old b"}
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
-    write_folder(out, {"c.txt": "new"}, force=True)
+    write_outputs(out, {"c.txt": "new"}, force=True, replace=True)
     assert [p.name for p in out.iterdir()] == ["c.txt"]
 
 
@@ -302,16 +337,17 @@ def test_non_empty_folder_is_refused_before_solving(built, tmp_path, monkeypatch
         build_show(load_show(path), out)
 
 
-def test_write_folder_rules(tmp_path):
+def test_replacing_writer_rules(tmp_path):
     from planner.errors import InputError
 
     out = tmp_path / "out"
-    write_folder(out, {"a.txt": "a"})
+    write_outputs(out, {"a.txt": "a"}, replace=True)
     with pytest.raises(InputError, match="not empty; pass --force"):
-        write_folder(out, {"b.txt": "b"})
-    with pytest.raises(InputError, match="output file names have no folders"):
-        write_folder(tmp_path / "other", {"sub/b.txt": "b"})
+        write_outputs(out, {"b.txt": "b"}, replace=True)
+    with pytest.raises(InputError, match="plain file name"):
+        write_outputs(tmp_path / "other", {"sub/b.txt": "b"}, replace=True)
     assert [p.name for p in out.iterdir()] == ["a.txt"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
-    write_folder(out, {"b.bin": b"\x00\x01"}, force=True)
+    write_outputs(out, {"b.bin": b"\x00\x01"}, force=True, replace=True)
+    assert [p.name for p in out.iterdir()] == ["b.bin"]
     assert (out / "b.bin").read_bytes() == b"\x00\x01"
