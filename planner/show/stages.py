@@ -41,12 +41,14 @@ MAP_DT = 1e-3
 #: Sampling step of the collision check, s (100 Hz; the joint path is decimated to it).
 COLLISION_DT = 0.01
 #: Radius of the pen drawn and checked for collisions when the tool has a length, m.
-PEN_RADIUS = 0.004
-#: The collision check's pen ends this much short of the TCP (m): a flat-ended cylinder
-#: tilted by θ dips r·sin θ below its tip, into the sheet and what lies beneath, where a
-#: real pen's cone does not; shortened by its radius, the cylinder stays above the tip's
-#: plane for tilts up to 45° (the tip itself touches the sheet by design, allowed).
+PEN_RADIUS = 0.006
+#: The collision check's pen tapers over its last `PEN_TIP` m to a ball of
+#: `PEN_TIP_RADIUS` m at the TCP (`planner.viz.scene.Pen`'s ``tip_length``): a flat-ended
+#: cylinder tilted by θ would dip radius·sin θ below its tip, through the sheet into
+#: what lies beneath. Ending the cylinder one radius short keeps it above the tip's
+#: plane for tilts up to 45°; the ball touches the sheet (declare [tool, sheet]).
 PEN_TIP = PEN_RADIUS
+PEN_TIP_RADIUS = 0.0005
 _DEFAULT_FORMATS = {"fanuc": ("tp", "xml", "joints"), "abb": ("rapid", "xml", "joints"),
                     None: ("xml", "joints")}
 
@@ -259,7 +261,7 @@ def scene_parts(show, X_BW, *, collision: bool = False):
     """The cell in B for `planner.viz.scene.build_scene`: (pen or None, sheet or None,
     boxes), and the report entries ``tool``, ``sheet``, ``boxes`` `planner view` reads.
     The pen is a cylinder of the TCP's length when the TCP lies on the flange's z axis
-    (none otherwise); with ``collision`` it ends `PEN_TIP` short of the TCP."""
+    (none otherwise); with ``collision`` its collision geometry has a tip (`PEN_TIP`)."""
     from planner.show.schema import _pose
     from planner.viz.scene import CellBox, Pen, Sheet
 
@@ -267,8 +269,10 @@ def scene_parts(show, X_BW, *, collision: bool = False):
     xyz = np.asarray(show.tool.xyz, dtype=float)
     pen = None
     if xyz[2] > 0 and np.allclose(xyz[:2], 0.0, atol=1e-12):
-        length = float(xyz[2]) - (PEN_TIP if collision else 0.0)
-        pen = Pen(length=length, radius=PEN_RADIUS) if length > 0 else None
+        length = float(xyz[2])
+        tip = PEN_TIP if collision and length > 2 * PEN_TIP else 0.0
+        pen = Pen(length=length, radius=PEN_RADIUS, tip_length=tip,
+                  tip_radius=PEN_TIP_RADIUS)
     sheet = None
     if show.workspace.sheet is not None:
         s = show.workspace.sheet

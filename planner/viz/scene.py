@@ -73,16 +73,31 @@ def _rgba(value, name: str) -> tuple[float, ...]:
 @dataclass(frozen=True, kw_only=True)
 class Pen:
     """A pen held along the flange's z axis: a cylinder from the faceplate (z = 0) to the
-    tip (z = length), m. Its TCP T is the tip centre, X_FT = translation (0, 0, length)."""
+    tip (z = length), m. Its TCP T is the tip centre, X_FT = translation (0, 0, length).
+
+    With ``tip_length`` > 0 (m) the collision geometry models a tapered tip: the cylinder
+    ends ``tip_length`` short of the TCP and a ball of radius ``tip_radius`` (m) touches
+    the TCP from inside (its centre ``tip_radius`` above it on the axis). A flat-ended
+    cylinder tilted by θ dips radius·sin θ below its tip, through a sheet into what lies
+    beneath; the ball dips only tip_radius·(1 − cos θ). The visual stays the cylinder."""
 
     length: float = 0.12
     radius: float = 0.006
     rgba: tuple[float, ...] = PEN_RGBA
+    tip_length: float = 0.0
+    tip_radius: float = 0.0005
 
     def __post_init__(self):
         object.__setattr__(self, "length", _positive(self.length, "tool.length"))
         object.__setattr__(self, "radius", _positive(self.radius, "tool.radius"))
         object.__setattr__(self, "rgba", _rgba(self.rgba, "tool.rgba"))
+        tip = float(self.tip_length)
+        if not (np.isfinite(tip) and 0 <= tip < self.length):
+            raise InputError("must be ≥ 0 and shorter than the pen (m)",
+                             name="tool.tip_length", value=tip,
+                             valid=f"0 ≤ tip_length < {self.length:g}")
+        object.__setattr__(self, "tip_length", tip)
+        object.__setattr__(self, "tip_radius", _positive(self.tip_radius, "tool.tip_radius"))
 
     @property
     def X_FT(self) -> np.ndarray:
@@ -221,6 +236,7 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
         Box,
         CollisionFilterDeclaration,
         Cylinder,
+        Sphere,
     )
     from pydrake.math import RigidTransform
     from pydrake.multibody.parsing import Parser
@@ -271,8 +287,17 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
         shape = Cylinder(tool.radius, tool.length)
         plant.RegisterVisualGeometry(body, RigidTransform(), shape, "pen_visual",
                                      np.array(tool.rgba))
-        plant.RegisterCollisionGeometry(body, RigidTransform(), shape, "pen_collision",
-                                        friction)
+        if tool.tip_length > 0:
+            body_length = tool.length - tool.tip_length
+            plant.RegisterCollisionGeometry(
+                body, RigidTransform([0.0, 0.0, -tool.tip_length / 2]),
+                Cylinder(tool.radius, body_length), "pen_collision", friction)
+            plant.RegisterCollisionGeometry(
+                body, RigidTransform([0.0, 0.0, tool.length / 2 - tool.tip_radius]),
+                Sphere(tool.tip_radius), "pen_tip_collision", friction)
+        else:
+            plant.RegisterCollisionGeometry(body, RigidTransform(), shape,
+                                            "pen_collision", friction)
         tool_body = TOOL_BODY
 
     cell_instance = None

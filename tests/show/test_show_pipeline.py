@@ -1,0 +1,356 @@
+"""`planner build` end to end on examples/hey.yaml: joints, limits, collisions, export,
+plots and preview; the limit gate and --fit-limits, a box in the way, byte-identical
+rebuilds, errors with key paths, and stops that leave the previous outputs."""
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from numpy.testing import assert_allclose
+
+from planner.cli import main
+from planner.show import load_show
+from planner.show.build import build_show
+
+ROOT = Path(__file__).resolve().parents[2]
+HEY = ROOT / "examples" / "hey.yaml"
+pytestmark = pytest.mark.skipif(not HEY.is_file(), reason="examples/hey.yaml not present")
+PROGRAM_FILES = {"HEY.ls", "trajectory.xml", "joints.csv", "limits.txt"}
+EPOCH = "1700000000"
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def copy_hey(folder: Path, replace=()) -> Path:
+    """hey.yaml (edited by (old, new) pairs) beside a copy of its libraries."""
+    if not (folder / "libraries").exists():
+        shutil.copytree(HEY.parent / "libraries", folder / "libraries")
+    text = HEY.read_text(encoding="utf-8")
+    for old, new in replace:
+        assert old in text, old
+        text = text.replace(old, new)
+    path = folder / "show.yaml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def hey(tmp_path_factory):
+    out = tmp_path_factory.mktemp("hey") / "out"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("SOURCE_DATE_EPOCH", EPOCH)
+        result = build_show(load_show(HEY), out)
+    return out, result
+
+
+def test_every_output_is_written(hey):
+    out, result = hey
+    names = {p.name for p in out.iterdir()}
+    assert names == PROGRAM_FILES | {"trajectory.csv", "via_points.csv", "tcp.png",
+                                     "joints.png", "preview.html", "report.json",
+                                     "timings.json"}
+    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    assert report["stages"] == ["cartesian", "joints", "collisions", "export", "plots",
+                                "preview"]
+    assert report["limits"]["ok"] and report["limits"]["peak_ratio"]["velocity"] < 1
+    assert set(report["limits"]["unchecked"]) == {"acceleration", "torque"}
+    assert report["program"]["name"] == "HEY" and report["program"]["zone"] == "CNT100"
+    # The keys planner view reads, in B: the pen, the sheet's centre, the table.
+    assert report["tool"] == {"length": 0.1, "radius": 0.006}
+    assert_allclose(np.array(report["sheet"]["X_WS"])[:3, 3], [0.45, 0.0, 0.0], atol=1e-12)
+    assert [b["name"] for b in report["boxes"]] == ["table"]
+    assert "tool's mass (0.2 kg) is not in the torques" in report["notes"][0]
+    for png in ("tcp.png", "joints.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    html = (out / "preview.html").read_text(encoding="utf-8")
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:200]
+
+
+def test_program_reads_back_as_the_joint_plan(hey):
+    """Every TP point equals the planned joints at its time: 1e-3 deg, 1 ms."""
+    from planner.export.conventions import from_controller
+    from planner.export.readback import parse_tp
+
+    out, result = hey
+    jt = result.joints
+    program = parse_tp((out / "HEY.ls").read_text(encoding="utf-8"))
+    t = program.time_ms / 1000.0
+    k = np.searchsorted(jt.times, t)
+    k = np.clip(k, 0, jt.times.size - 1)
+    nearest = np.where(np.abs(jt.times[k] - t) <= np.abs(jt.times[k - 1] - t), k, k - 1)
+    assert np.abs(jt.times[nearest] - t).max() <= 1e-3
+    q = from_controller("fanuc_lrmate200ic", program.joints)
+    assert np.degrees(np.abs(q - jt.q[nearest])).max() <= 1e-3
+    assert t[-1] == pytest.approx(result.report["duration"], abs=1e-3)
+    assert "CREATE\t\t= DATE 23-11-14" in (out / "HEY.ls").read_text(encoding="utf-8") or \
+        "23-11-14" in (out / "HEY.ls").read_text(encoding="utf-8")
+
+
+def test_fanuc_j3_convention_keeps_the_pen_on_the_sheet(hey):
+    """FK of the written TP positions (J3 = q3 − q2 undone) retraces the planned pen path
+    in W to 0.1 mm, pen-down points on the sheet's plane; read as q3, it leaves it."""
+    from planner import robots
+    from planner.export.conventions import from_controller
+    from planner.export.readback import parse_tp
+
+    out, result = hey
+    show = load_show(HEY)
+    robot = robots.load(show.robot).with_tcp(show.tool.X_FT)
+    program = parse_tp((out / "HEY.ls").read_text(encoding="utf-8"))
+    t = program.time_ms / 1000.0
+    X_BW = show.workspace.X_BW
+
+    def pen_in_W(q):
+        p_B = robot.fk(q)[:, :3, 3]
+        return (p_B - X_BW[:3, 3]) @ X_BW[:3, :3]
+
+    p_W = pen_in_W(from_controller(show.robot, program.joints))
+    planned = result.composition.trajectory.eval(np.clip(t, 0, result.composition.duration))
+    assert_allclose(p_W, planned, atol=1e-4)
+    comp = result.composition
+    seg = np.clip(np.searchsorted(comp.via_times, t, side="right") - 1, 0,
+                  len(comp.contact) - 1)
+    down = comp.contact[seg]
+    assert down.mean() > 0.5
+    assert np.abs(p_W[down, 2]).max() < 1e-3
+    sheet = show.workspace.sheet
+    assert (p_W[:, 0] > 0).all() and (p_W[:, 0] < sheet.width).all()
+    assert (p_W[:, 1] > 0).all() and (p_W[:, 1] < sheet.height).all()
+    wrong = pen_in_W(np.radians(program.joints))
+    assert np.abs(wrong[down, 2]).max() > 0.01
+
+
+def test_rebuilds_are_byte_identical(hey, tmp_path, monkeypatch):
+    out, result = hey
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", EPOCH)
+    again = tmp_path / "again"
+    build_show(load_show(HEY), again)
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(p.name for p in again.iterdir())
+    for name in names:
+        if name != "timings.json":
+            assert (out / name).read_bytes() == (again / name).read_bytes(), name
+    timings = json.loads((again / "timings.json").read_text(encoding="utf-8"))
+    assert set(timings["stages"]) >= {"compose", "joints", "collisions", "export"}
+
+
+def test_dates_come_from_the_show_file_without_source_date_epoch(tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    show = copy_hey(tmp_path)
+    os.utime(show, (1600000000, 1600000000))          # 2020-09-13
+    build_show(load_show(show), tmp_path / "out", plots=False, preview=False)
+    assert "DATE 20-09-13" in (tmp_path / "out" / "HEY.ls").read_text(encoding="utf-8")
+
+
+def test_too_fast_is_refused_with_one_line_per_violation(tmp_path):
+    """--speed 10: joint speeds beyond their limits; exit 1, no program, the limit report
+    in the sibling .refused folder, the previous outputs kept."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "previous.txt").write_text("kept", encoding="utf-8")
+    result = run("build", HEY, "--out", out, "--speed", 10, "--force", "--no-preview")
+    assert result.exit_code == 1
+    lines = result.output.strip().splitlines()
+    assert "limit violation(s), nothing written" in lines[0]
+    violations = [line for line in lines[1:] if "velocity max" in line]
+    assert len(violations) == len(lines) - 1 >= 2
+    for line in violations:
+        assert line.strip().startswith("t=") and " J" in line and "value" in line \
+            and "limit" in line and "deg/s" in line
+    assert [p.name for p in out.iterdir()] == ["previous.txt"]
+    refused = tmp_path / "out.refused"
+    assert sorted(p.name for p in refused.iterdir()) == ["joints.png", "limits.txt"]
+    assert "violation(s)" in (refused / "limits.txt").read_text(encoding="utf-8")
+
+
+def test_fit_limits_slows_down_until_everything_fits(tmp_path):
+    from planner.export.readback import parse_tp
+
+    out = tmp_path / "out"
+    result = run("build", HEY, "--out", out, "--speed", 10, "--fit-limits", "--no-plots",
+                 "--no-preview")
+    assert result.exit_code == 0, result.output
+    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    factor = report["slow_down"]["factor"]
+    assert 1.05 < factor < 2
+    assert f"slowed down {factor:.4g}×" in result.output
+    assert report["speed"] == pytest.approx(10 / factor, rel=1e-12)
+    base = build_show(load_show(HEY), tmp_path / "base", stages=())
+    assert report["duration"] == pytest.approx(base.report["duration"] * factor / 10,
+                                               rel=1e-12)
+    ratios = report["limits"]["peak_ratio"]
+    assert report["limits"]["ok"] and 0.99 < ratios["velocity"] <= 1.0
+    assert "slowed down" in (out / "limits.txt").read_text(encoding="utf-8")
+    program = parse_tp((out / "HEY.ls").read_text(encoding="utf-8"))
+    assert program.time_ms[-1] == round(1000 * report["duration"])
+    assert not (tmp_path / "out.refused").exists()
+
+
+def test_a_box_in_the_way_stops_with_time_and_pair(tmp_path):
+    show = copy_hey(tmp_path, [("  contact_allowed:", "    - {name: bar, size: [0.3, 0.03, "
+                                "0.03], translation: [0.15, 0.04, 0.09]}\n"
+                                "  contact_allowed:")])
+    result = run("build", show, "--out", tmp_path / "out", "--no-plots", "--no-preview")
+    assert result.exit_code == 1
+    assert result.output.count("\n") == 1
+    assert "t=0.0000 s: collision: bar and link_6" in result.output
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_pen_touching_the_sheet_needs_its_declaration(tmp_path):
+    """Without [tool, sheet] in cell.contact_allowed the pen-down path collides."""
+    show = copy_hey(tmp_path, [("[[tool, sheet], [sheet, table]]", "[[sheet, table]]")])
+    result = run("build", show, "--out", tmp_path / "out", "--no-plots", "--no-preview")
+    assert result.exit_code == 1 and "pen and sheet" in result.output
+
+
+def test_smallest_clearance_is_reported(hey):
+    out, result = hey
+    col = result.report["collisions"]
+    assert col["step"] == 0.01 and col["poses"] == 405
+    assert 0 < col["min_clearance"] < 0.01
+    assert col["min_clearance_pair"] == ["pen", "table"]
+    assert ["pen", "sheet"] in col["allowed"]
+    assert "smallest clearance" in result.summary()
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("robot: fanuc_lrmate200ic", "robot: fanuc_lrmate", "robot"),
+    ("  mass: 0.2 ", "  mass: heavy ", "tool.mass"),
+    ("ik: {mode: analytic, branch: offline}", "ik: {mode: analytic, branch: 9}",
+     "ik.branch"),
+    ("ik: {mode: analytic, branch: offline}", "ik: {mod: analytic}", "ik.mod"),
+], ids=["robot", "tool", "ik-branch", "ik-key"])
+def test_malformed_sections_give_key_paths(tmp_path, old, new, key):
+    show = copy_hey(tmp_path, [(old, new)])
+    result = run("build", show, "--out", tmp_path / "out")
+    assert result.exit_code == 2
+    assert f": {key}: " in result.output
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_program_for_another_controller_is_refused(tmp_path):
+    show = copy_hey(tmp_path, [("  program: HEY", "  program: HEY\n  formats: [rapid]")])
+    result = run("build", show, "--out", tmp_path / "out", "--no-plots", "--no-preview")
+    assert result.exit_code == 2 and "outputs.formats" in result.output
+    assert "'tp'" in result.output
+
+
+def test_formats_select_the_files(tmp_path):
+    show = copy_hey(tmp_path, [("  program: HEY", "  program: HEY\n  formats: [tp]")])
+    build_show(load_show(show), tmp_path / "out", plots=False, preview=False)
+    names = {p.name for p in (tmp_path / "out").iterdir()}
+    assert "HEY.ls" in names and "trajectory.xml" not in names and "joints.csv" not in names
+
+
+def test_a_stop_midway_leaves_the_previous_program(hey, tmp_path, monkeypatch):
+    from planner.errors import SolverError
+    from planner.show import stages
+
+    out, _ = hey
+    copy = tmp_path / "out"
+    shutil.copytree(out, copy)
+    before = {p.name: p.read_bytes() for p in copy.iterdir()}
+
+    def fail(ctx):
+        raise SolverError("planted failure in the preview")
+
+    monkeypatch.setattr(stages, "preview_stage", fail)
+    result = run("build", HEY, "--out", copy, "--force")
+    assert result.exit_code == 1 and "planted failure" in result.output
+    assert {p.name: p.read_bytes() for p in copy.iterdir()} == before
+    # A stop inside the writer (after every stage) leaves them too.
+    from planner.export import writer
+
+    monkeypatch.undo()
+    real = writer._write_file
+
+    def stop(path, data):
+        if path.name == "trajectory.xml":
+            raise KeyboardInterrupt
+        real(path, data)
+
+    monkeypatch.setattr(writer, "_write_file", stop)
+    with pytest.raises(KeyboardInterrupt):
+        build_show(load_show(HEY), copy, force=True, plots=False, preview=False)
+    assert {p.name: p.read_bytes() for p in copy.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+def test_key_orientations_and_mixed_ik(tmp_path):
+    """Key orientations (held beyond the first and last key) and ik mode 'mixed' build;
+    the TCP follows the keys (rotation error of the mapping ≤ 1e-6 rad)."""
+    show = copy_hey(tmp_path, [
+        ("  rpy: [210, 0, 0]\n", "  mode: keys\n  keys:\n    - {time: 0.5, rpy: [210, 0, 0]}"
+         "\n    - {time: 3.0, rpy: [205, 0, 10]}\n"),
+        ("ik: {mode: analytic, branch: offline}", "ik: {mode: mixed, branch: offline}")])
+    result = build_show(load_show(show), tmp_path / "out", plots=False, preview=False)
+    jt = result.joints
+    assert jt.ik == "mixed" and jt.rotation_error.max() < 1e-6
+    from planner.show.schema import _rotation_rpy
+
+    X_BW = load_show(show).workspace.X_BW
+    R_first = X_BW[:3, :3] @ _rotation_rpy([210, 0, 0])
+    R_last = X_BW[:3, :3] @ _rotation_rpy([205, 0, 10])
+    assert_allclose(jt.X_BT[0, :3, :3], R_first, atol=1e-9)
+    assert_allclose(jt.X_BT[-1, :3, :3], R_last, atol=1e-9)
+
+
+def test_a_key_after_the_end_is_located(tmp_path):
+    show = copy_hey(tmp_path, [("  rpy: [210, 0, 0]\n", "  mode: keys\n  keys:\n    - "
+                                "{time: 0.5, rpy: [210, 0, 0]}\n    - {time: 30, rpy: "
+                                "[205, 0, 10]}\n")])
+    result = run("build", show, "--out", tmp_path / "out")
+    assert result.exit_code == 2 and "orientation.keys[1].time" in result.output
+
+
+def test_rmr_mode_is_mixed_ik_with_rmr_everywhere(tmp_path):
+    show = copy_hey(tmp_path, [("ik: {mode: analytic, branch: offline}",
+                                "ik: {mode: rmr, branch: offline}")])
+    result = build_show(load_show(show), tmp_path / "out", plots=False, preview=False)
+    assert result.joints.rmr_active.mean() > 0.99
+    assert result.joints.position_error.max() < 1e-6
+
+
+def test_the_export_stage_refuses_a_plan_past_a_limit_by_itself(tmp_path):
+    """Even if an earlier stage let it through, no program is formatted past a limit."""
+    from planner.errors import LimitError
+    from planner.show import stages
+    from planner.show.build import BuildContext
+
+    show = load_show(HEY)
+    base = build_show(show, tmp_path / "base", stages=())
+    ctx = BuildContext(show=show, composition=base.composition.scaled(10),
+                       X_BW=np.array(show.workspace.X_BW), speed=10.0,
+                       out=tmp_path / "out", fit_limits=True)
+    ctx.fit_limits = False
+    with pytest.raises(LimitError):
+        stages.joint_stage(ctx)
+    from planner.robots import map_trajectory
+
+    robot = stages.load_robot(show)
+    ctx.joints = map_trajectory(robot, ctx.position_in_base(),
+                                stages.orientation_of(show, ctx.X_BW, 10.0,
+                                                      ctx.composition.duration),
+                                dt=1e-3)
+    assert not ctx.joints.report.ok
+    with pytest.raises(LimitError, match="nothing exported"):
+        stages.export_stage(ctx)
+    assert ctx.files == {}
+
+
+def test_a_flat_ended_pen_would_cut_into_the_table(tmp_path, monkeypatch):
+    """The tilted pen's tip model matters: a flat-ended cylinder of the same radius dips
+    r·sin 30° = 3 mm below the tip, through the 1 mm sheet into the table."""
+    from planner.show import stages
+
+    monkeypatch.setattr(stages, "PEN_TIP", 0.0)
+    result = run("build", HEY, "--out", tmp_path / "out", "--no-plots", "--no-preview")
+    assert result.exit_code == 1 and "collision: pen and table" in result.output
