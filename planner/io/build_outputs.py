@@ -3,7 +3,8 @@ trajectory and report.
 
 Formats (units in a ``#`` comment line before the header; comment lines are skipped):
 ``joints.csv`` ``t,q1..q6`` (s, rad, model convention); ``via_points.csv``
-``t,x,y,z,item,label,kind`` (s, m, item index, free label, "primitive" | "transition");
+``t,x,y,z,item,label,kind`` (s, m, item index, free label, "primitive" | "transition", or
+"end" on the last row, where no segment starts);
 ``trajectory.csv`` ``t,x,y,z,vx,…`` (s, m, …; only t, x, y, z are read here);
 ``report.json`` an object with at least ``robot``. Extra columns are ignored; every error
 names the file, the line and the column.
@@ -124,11 +125,14 @@ def read_via_points_csv(path) -> ViaPoints:
                              source=f"{path}:{rows[r][0]}")
     i_label, i_kind = header.index("label"), header.index("kind")
     kinds = []
-    for lineno, cells in rows:
+    for r, (lineno, cells) in enumerate(rows):
         kind = cells[i_kind]
-        if kind not in KINDS:
+        if kind == "end" and r == len(rows) - 1 and kinds:
+            kind = kinds[-1]        # the last point closes the segment before it
+        elif kind not in KINDS:
             raise InputError("unknown segment kind", name="kind", value=kind,
-                             valid=" or ".join(KINDS), source=f"{path}:{lineno}")
+                             valid=" or ".join(KINDS) + " ('end' on the last row)",
+                             source=f"{path}:{lineno}")
         kinds.append(kind)
     if data.shape[0] > 1 and np.any(np.diff(data[:, 0]) < 0):
         i = int(np.argmax(np.diff(data[:, 0]) < 0)) + 1

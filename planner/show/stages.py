@@ -480,7 +480,8 @@ def preview_stage(ctx) -> None:
     idx = subsample(jt.times, ctx.show.outputs.step)
     R, p = ctx.X_BW[:3, :3], ctx.X_BW[:3, 3]
     path = ctx.transform(comp.trajectory).sample(ctx.show.outputs.step)[1][0]
-    kinds = [*map(str, comp.segment_kind), "end"]
+    kinds = [*map(str, comp.segment_kind)]
+    kinds.append(kinds[-1] if kinds else "primitive")   # the last closes its segment
     ctx.files["preview.html"] = preview_html(
         ctx.show.robot, jt.times[idx], jt.q[idx], path_points=path,
         via_points=comp.via_points @ R.T + p, via_labels=kinds, sheet=sheet, boxes=boxes,

@@ -20,8 +20,8 @@ sys.path.insert(0, str(ROOT / "tests" / "show"))
 from _showlib import SMALL, write_library, write_show  # noqa: E402
 
 from planner.cli import main  # noqa: E402
-from planner.show import load_show  # noqa: E402
 from planner.export import write_outputs  # noqa: E402
+from planner.show import load_show  # noqa: E402
 from planner.show.build import (  # noqa: E402
     TRAJECTORY_COLUMNS,
     VIA_COLUMNS,
@@ -351,3 +351,31 @@ def test_replacing_writer_rules(tmp_path):
     write_outputs(out, {"b.bin": b"\x00\x01"}, force=True, replace=True)
     assert [p.name for p in out.iterdir()] == ["b.bin"]
     assert (out / "b.bin").read_bytes() == b"\x00\x01"
+
+
+def test_quiet_verbose_and_progress(built, tmp_path):
+    folder, path, cli, lib = built
+    # stderr is not a terminal under CliRunner: no progress by default.
+    assert "planner build:" not in cli.stderr
+    quiet = run("build", str(path), "--out", str(tmp_path / "q"), "--quiet", "--no-plots",
+                "--no-preview")
+    assert quiet.exit_code == 0 and quiet.output == ""
+    loud = run("build", str(path), "--out", str(tmp_path / "v"), "--verbose", "--no-plots",
+               "--no-preview")
+    assert loud.exit_code == 0, loud.output
+    for step in ("composing", "mapping to joints", "checking collisions", "exporting"):
+        assert f"] {step}" in loud.stderr, step
+    assert "limit report: no checked limit exceeded" in loud.stdout
+    assert "smallest clearance" in loud.stdout and "wrote trajectory.csv" in loud.stdout
+    both = run("build", str(path), "--out", str(tmp_path / "b"), "-q", "-v")
+    assert both.exit_code == 2 and "exclude each other" in both.output
+
+
+def test_summary_table(built):
+    folder, path, cli, lib = built
+    text = cli.stdout
+    for row in ("check", "compose", "joints", "collisions", "export", "plots", "preview",
+                "write", "total"):
+        assert re.search(rf"^  {row}\s+\d+\.\d\d$", text, re.M), row
+    assert re.search(r"limit margins \(peak \|value\|/limit\): velocity 0\.\d\d", text)
+    assert "smallest clearance" in text and "not checked: acceleration, torque" in text

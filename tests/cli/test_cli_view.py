@@ -65,3 +65,38 @@ def test_errors_become_exit_codes(tmp_path):
     assert result.exit_code == 2 and "joints.csv" in result.output
     result = run("view", tmp_path, "--html", tmp_path / "p.html", "--port", "7010")
     assert result.exit_code == 2 and "--port" in result.output
+
+
+HEY = Path(__file__).resolve().parents[2] / "examples" / "hey.yaml"
+
+
+def test_a_show_file_is_built_then_previewed(tmp_path):
+    """planner view SHOW.yaml --out DIR builds (without plots and preview.html) then writes
+    the HTML; without --out the build goes to a temporary folder, removed afterwards."""
+    out = tmp_path / "build"
+    html = tmp_path / "hey.html"
+    result = run("view", HEY, "--out", out, "--html", html)
+    assert result.exit_code == 0, result.output
+    assert f"built {HEY} → {out}" in result.output and f"wrote {html}" in result.output
+    names = {p.name for p in out.iterdir()}
+    assert {"HEY.ls", "joints.csv", "report.json"} <= names
+    assert not names & {"preview.html", "tcp.png", "joints.png"}
+    expected = view_build(out, html=tmp_path / "library.html")
+    assert html.read_bytes() == expected.read_bytes()
+    import tempfile
+
+    before = set(Path(tempfile.gettempdir()).glob("planner-view-*"))
+    quiet = run("view", HEY, "--html", tmp_path / "q.html", "--quiet")
+    assert quiet.exit_code == 0 and quiet.output == ""
+    assert (tmp_path / "q.html").stat().st_size > 1e5
+    assert set(Path(tempfile.gettempdir()).glob("planner-view-*")) == before
+
+
+def test_a_show_that_fails_to_build_is_an_error(tmp_path):
+    result = run("view", HEY, "--out", tmp_path / "b", "--html", tmp_path / "h.html")
+    assert result.exit_code == 0
+    again = run("view", HEY, "--out", tmp_path / "b", "--html", tmp_path / "h2.html")
+    assert again.exit_code == 2 and "pass --force" in again.output
+    made = make_build(tmp_path / "build")
+    assert run("view", tmp_path / "build", "--out", tmp_path / "x").exit_code == 2
+    del made

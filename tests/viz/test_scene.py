@@ -124,6 +124,30 @@ def test_the_sheet_top_face_is_the_writing_plane():
     assert side[sheet_id] == pytest.approx(0.05, abs=1e-12)
 
 
+def test_a_pen_tip_ends_in_a_ball_at_the_tcp():
+    """With tip_length the collision geometry nearest a point just beyond the TCP is the
+    tip's ball (distance = the gap), and the cylinder stops tip_length short of it."""
+    pen = Pen(length=0.1, radius=0.006, tip_length=0.006, tip_radius=0.0005)
+    scene = build_scene(FANUC, tool=pen)
+    context = scene.diagram.CreateDefaultContext()
+    plant_context = scene.plant.GetMyContextFromRoot(context)
+    scene.plant.SetPositions(plant_context, scene.positions(np.zeros(6)))
+    X_BT = scene.plant.CalcRelativeTransform(
+        plant_context, scene.plant.world_frame(),
+        scene.plant.GetBodyByName("pen").body_frame()).GetAsMatrix4() @ translation(
+            [0, 0, pen.length / 2])
+    q_obj = scene.scene_graph.get_query_output_port().Eval(
+        scene.scene_graph.GetMyContextFromRoot(context))
+    inspector = q_obj.inspector()
+    beyond = X_BT[:3, :3] @ [0, 0, 0.002] + X_BT[:3, 3]
+    names = {inspector.GetName(r.id_G): r.distance
+             for r in q_obj.ComputeSignedDistanceToPoint(beyond, 1.0)}
+    tip = next(v for k, v in names.items() if k.endswith("pen_tip_collision"))
+    body = next(v for k, v in names.items() if k.endswith("pen_collision"))
+    assert tip == pytest.approx(0.002, abs=1e-9)
+    assert body == pytest.approx(0.002 + 0.006, abs=1e-9)
+
+
 @pytest.mark.parametrize("make, match", [
     (lambda: build_scene("kuka_kr6"), "no such robot model"),
     (lambda: build_scene(FANUC, boxes=[CellBox.at("link_2", (1, 1, 1), (0, 0, -1))]),
@@ -140,6 +164,8 @@ def test_the_sheet_top_face_is_the_writing_plane():
     (lambda: Pen(length=0), "positive"),
     (lambda: Pen(radius=-1e-3), "positive"),
     (lambda: Pen(rgba=(1, 0, 0)), "4 numbers"),
+    (lambda: Pen(length=0.1, tip_length=0.1), "shorter than the pen"),
+    (lambda: Pen(tip_length=0.01, tip_radius=0), "positive"),
     (lambda: Sheet(X_WS=np.diag([1, 1, 2, 1])), "rigid"),
     (lambda: Sheet(X_WS=np.eye(3)), "4×4"),
     (lambda: Sheet(X_WS=np.eye(4), size=(0.2,)), "width, height"),
@@ -149,7 +175,8 @@ def test_the_sheet_top_face_is_the_writing_plane():
     (lambda: CellBox.at("b", (1, 1), (0, 0, 0)), "3 lengths"),
     (lambda: CellBox.at("b", (1, 1, 1), (0, np.nan, 0)), "finite"),
 ], ids=["robot", "box-named-link", "box-named-pen", "duplicate-box", "box-named-sheet",
-        "tool-type", "sheet-type", "box-type", "pen-length", "pen-radius", "pen-rgba", "not-rigid",
+        "tool-type", "sheet-type", "box-type", "pen-length", "pen-radius", "pen-rgba", "pen-tip",
+        "pen-tip-radius", "not-rigid",
         "not-4x4", "sheet-size", "sheet-thickness", "box-name", "box-size", "box-size-3",
         "box-nan"])
 def test_bad_scenes_are_input_errors(make, match):
