@@ -327,8 +327,8 @@ class JointTrajectory:
         robot_name, joint_names: the arm.
         times: (N,), s.
         q, qd, qdd: joints and their derivatives, (N, 6), rad, rad/s, rad/s².
-        tau: joint torques (inverse dynamics, gravity included, no friction or payload),
-            (N, 6), N·m.
+        tau: joint torques (inverse dynamics, gravity included, no friction; the payload
+            when one was given), (N, 6), N·m.
         X_BT: the target TCP poses, (N, 4, 4), m.
         velocity, acceleration: the TCP's spatial velocity [ω; v] and acceleration [α; a]
             in B, (N, 6) (rad/s, m/s; rad/s², m/s²).
@@ -391,7 +391,8 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
                    tracking_tolerance: float = TRACKING_TOLERANCE,
                    omega_ps_max: float = OMEGA_PS_MAX, lambda_max: float = LAMBDA_MAX,
                    max_joint_speed=None,
-                   jump_threshold: float = JUMP_THRESHOLD) -> JointTrajectory:
+                   jump_threshold: float = JUMP_THRESHOLD,
+                   payload=None) -> JointTrajectory:
     """Map a Cartesian trajectory to joints, sampled every ``dt`` (see the module docstring).
 
     Args:
@@ -417,6 +418,8 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
         max_joint_speed: mixed IK: optional cap on the RMR joint steps (rad/s), see
             `planner.robots.mixed_ik.mixed_ik`.
         jump_threshold: a joint step above this (rad) between samples is a discontinuity.
+        payload: ``(mass kg, p_FP (3,) m)``: a point mass fixed in the flange frame F (a
+            tool), included in the torques; ``None``: none.
 
     Raises:
         InputError: malformed inputs (names the value and the valid range).
@@ -489,7 +492,7 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
     if fd.any():
         qd[fd] = _central_difference(t, q, 1)[fd]
         qdd[fd] = _central_difference(t, q, 2)[fd]
-    tau = _torques(robot, q, qd, qdd)
+    tau = _torques(robot, q, qd, qdd, payload)
     clock.lap("torques (RNEA)")
     for name, arr in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau)):
         if not np.isfinite(arr).all():  # pragma: no cover - guarded by the checks above
@@ -611,14 +614,32 @@ def _central_difference(t: np.ndarray, q: np.ndarray, order: int) -> np.ndarray:
         np.gradient(np.gradient(q, t, axis=0), t, axis=0)
 
 
-def _torques(robot, q, qd, qdd):
+def _torques(robot, q, qd, qdd, payload=None):
     from planner.robots.rnea import ChainDynamics
 
     try:
         chain = ChainDynamics.from_robot(robot)
     except InputError:
+        if payload is not None and float(payload[0]) > 0:
+            raise
         return robot.inverse_dynamics(q, qd, qdd)
+    if payload is not None:
+        mass, p_FP = payload
+        chain = chain.with_payload(mass, _flange_to_last_link(robot, p_FP))
     return chain.inverse_dynamics(q, qd, qdd)
+
+
+def _flange_to_last_link(robot, p_FP) -> np.ndarray:
+    """A point given in the flange frame F, in the body frame of the last joint's child."""
+    p = np.asarray(p_FP, dtype=float)
+    if p.shape != (3,) or not np.isfinite(p).all():
+        raise InputError("must be a point (3,) m in the flange frame", name="payload",
+                         value=p)
+    plant = robot.plant
+    last = plant.GetJointByName(robot.joint_names[-1]).child_body()
+    X_LF = plant.CalcRelativeTransform(plant.CreateDefaultContext(), last.body_frame(),
+                                       robot._flange)
+    return X_LF.multiply(p)
 
 
 __all__ = [

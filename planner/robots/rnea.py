@@ -106,6 +106,33 @@ class ChainDynamics:
                    inertia=np.array(inertia),
                    gravity=np.asarray(plant.gravity_field().gravity_vector(), dtype=float))
 
+    def with_payload(self, mass: float, p_LP) -> ChainDynamics:
+        """The chain carrying a point mass ``mass`` (kg) rigidly attached to the last link
+        at ``p_LP`` (3,) m in that link's body frame: the last link's mass, centre of mass
+        and rotational inertia are merged with it (parallel-axis theorem)."""
+        import dataclasses
+
+        m_p = float(mass)
+        p = np.asarray(p_LP, dtype=float)
+        if not (np.isfinite(m_p) and m_p >= 0) or p.shape != (3,) or \
+                not np.isfinite(p).all():
+            raise InputError("need a mass ≥ 0 (kg) and a point (3,) m", name="payload",
+                             value=(m_p, p.tolist()))
+        if m_p == 0:
+            return self
+        m6, c6, I6 = self.mass[5], self.com[5], self.inertia[5]
+        m = m6 + m_p
+        c = (m6 * c6 + m_p * p) / m
+
+        def shift(mass_i, d):
+            return mass_i * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+
+        I = I6 + shift(m6, c6 - c) + shift(m_p, p - c)
+        mass_all, com_all, inertia_all = self.mass.copy(), self.com.copy(), \
+            self.inertia.copy()
+        mass_all[5], com_all[5], inertia_all[5] = m, c, I
+        return dataclasses.replace(self, mass=mass_all, com=com_all, inertia=inertia_all)
+
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """Joint torques τ = M q̈ + C q̇ − τ_g, (6,) or (N, 6), N·m, for q (rad), q̇ (rad/s)
         and q̈ (rad/s²) of shape (6,) or (N, 6)."""

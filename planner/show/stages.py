@@ -21,8 +21,8 @@ stages left there, adds files (name → str | bytes) and report entries, and rai
 - `plots_stage`: ``tcp.png``, ``joints.png`` (and ``compare.png`` with ``--compare``).
 - `preview_stage`: ``preview.html`` (MeshCat, one self-contained file).
 
-The tool's mass is not part of the torques: the robot layer has no payload model yet (the
-report's ``notes`` say so whenever the show gives a mass).
+The tool's mass enters the torques as a point mass halfway between the flange and the
+TCP (a uniform pen; `payload_of`); the show file gives no centre of mass.
 """
 
 from __future__ import annotations
@@ -139,12 +139,20 @@ def limits_of(show, robot):
                      torque=show.limits.torque)
 
 
+def payload_of(show):
+    """``(mass kg, p_FP m)`` for `map_trajectory`: the tool's mass at the middle of the
+    flange–TCP segment (the show file gives no centre of mass), or ``None``."""
+    if show.tool.mass <= 0:
+        return None
+    return float(show.tool.mass), np.asarray(show.tool.xyz, dtype=float) / 2
+
+
 def notes_of(show) -> list[str]:
-    """What the build does not account for, as sentences for the report."""
+    """What the build assumed, as sentences for the report."""
     notes = []
     if show.tool.mass > 0:
-        notes.append(f"the tool's mass ({show.tool.mass:g} kg) is not in the torques: the "
-                     "robot layer has no payload model")
+        notes.append(f"the tool's {show.tool.mass:g} kg are in the torques as a point mass "
+                     "halfway between the flange and the TCP")
     return notes
 
 
@@ -180,7 +188,7 @@ def joint_stage(ctx) -> None:
         position = ctx.transform(comp.trajectory)
         orientation = orientation_of(show, ctx.X_BW, ctx.speed / s, comp.duration)
         return map_trajectory(robot, position, orientation, dt=dt, limits=limits,
-                              **options)
+                              payload=payload_of(show), **options)
 
     _say(ctx, f"mapping to joints (IK {show.ik.mode}, every {dt * 1e3:g} ms)")
     jt = remap(1.0)

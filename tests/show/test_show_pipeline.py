@@ -64,7 +64,7 @@ def test_every_output_is_written(hey):
     assert report["tool"] == {"length": 0.1, "radius": 0.006}
     assert_allclose(np.array(report["sheet"]["X_WS"])[:3, 3], [0.45, 0.0, 0.0], atol=1e-12)
     assert [b["name"] for b in report["boxes"]] == ["table"]
-    assert "tool's mass (0.2 kg) is not in the torques" in report["notes"][0]
+    assert "0.2 kg are in the torques" in report["notes"][0]
     for png in ("tcp.png", "joints.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     html = (out / "preview.html").read_text(encoding="utf-8")
@@ -354,3 +354,33 @@ def test_a_flat_ended_pen_would_cut_into_the_table(tmp_path, monkeypatch):
     monkeypatch.setattr(stages, "PEN_TIP", 0.0)
     result = run("build", HEY, "--out", tmp_path / "out", "--no-plots", "--no-preview")
     assert result.exit_code == 1 and "collision: pen and table" in result.output
+
+
+def test_limits_section_adds_acceleration_and_torque_limits(tmp_path):
+    """limits.acceleration is in deg/s² in the file (rad/s² inside): set just below the
+    plan's peak, it refuses the plan with that limit in deg/s²; torques include the tool."""
+    base = build_show(load_show(HEY), tmp_path / "base", plots=False, preview=False)
+    peak = np.degrees(np.abs(base.joints.qdd).max(axis=0))
+    limit = [float(f"{v * 0.98:.1f}") if v == peak.max() else float(f"{v * 2 + 1:.1f}")
+             for v in peak]
+    show = copy_hey(tmp_path, [("ik: {mode: analytic", f"limits: {{acceleration: {limit}}}\n"
+                                                        "ik: {mode: analytic")])
+    result = run("build", show, "--out", tmp_path / "out", "--no-plots", "--no-preview")
+    assert result.exit_code == 1, result.output
+    j = int(np.argmax(peak)) + 1
+    lines = [line for line in result.output.splitlines() if "acceleration max" in line]
+    assert lines and all(f"J{j} " in line for line in lines)
+    assert f"limit {limit[j - 1]:.6g} deg/s²" in lines[0].replace("limit -", "limit ")
+    # With acceleration and torque limits given, everything is checked.
+    roomy = copy_hey(tmp_path, [("ik: {mode: analytic", "limits: {acceleration: [1e5, 1e5,"
+                                 " 1e5, 1e5, 1e5, 1e5], torque: [1e3, 1e3, 1e3, 1e3, 1e3,"
+                                 " 1e3]}\nik: {mode: analytic")])
+    heavy = build_show(load_show(roomy), tmp_path / "roomy", plots=False, preview=False)
+    assert heavy.report["limits"]["unchecked"] == {}
+    assert set(heavy.report["limits"]["peak_ratio"]) == {"velocity", "acceleration",
+                                                          "torque"}
+    light = copy_hey(tmp_path, [("  mass: 0.2 ", "  mass: 0 ")])
+    none = build_show(load_show(light), tmp_path / "light", plots=False, preview=False)
+    # 0.2 kg at 5 cm from the flange: gravity alone adds about 0.2·9.81·lever N·m.
+    extra = np.abs(heavy.joints.tau - none.joints.tau).max(axis=0)
+    assert 0.05 < extra[1] < 2 and extra.max() < 2
