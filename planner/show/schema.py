@@ -233,8 +233,9 @@ class IK:
     """How the joint stage solves inverse kinematics (§5.1–5.3 of the seed)."""
 
     mode: str = setting("analytic", doc="'analytic' (closed form, §5.1), 'mixed' "
-                        "(analytic, RMR near singularities, §5.3) or 'rmr' (§5.2)",
-                        choices=IK_MODES)
+                        "(analytic, RMR near singularities, §5.3) or 'rmr' (§5.2: the "
+                        "mixed IK with RMR on every sample, started from the analytic "
+                        "branch)", choices=IK_MODES)
     branch: str | int = setting(
         "offline", doc="start branch rule: 'offline' (least saturation over the whole "
         "path, Eq. 5.3), 'online' (nearest to the start joints) or a branch index 0–7",

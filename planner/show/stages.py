@@ -441,12 +441,14 @@ def _plot_bytes(name: str, draw) -> bytes:
         return path.read_bytes()
 
 
-def _joints_plot(path, jt, limits, violations=None):
+def _joints_plot(path, jt, limits, step: float = COLLISION_DT):
+    """joints.png: the joint samples every ``step`` s (the violations' peaks are marked
+    from the full-rate limit report)."""
     from planner.viz.plots import plot_joints
 
-    return plot_joints(path, jt.times, jt.q, jt.qd, jt.tau, limits,
-                       violations=jt.report.violations if violations is None
-                       else violations)
+    i = subsample(jt.times, step)
+    return plot_joints(path, jt.times[i], jt.q[i], jt.qd[i], jt.tau[i], limits,
+                       violations=jt.report.violations)
 
 
 def plots_stage(ctx) -> None:
