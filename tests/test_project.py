@@ -48,3 +48,21 @@ def test_source_checkout_finds_the_robot_models(tmp_path):
                             timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "abb_irb120"
+
+
+def test_first_readme_command_builds(tmp_path):
+    """The `planner build …` of the first README command, run by the CLI into tmp_path."""
+    import shlex
+
+    from click.testing import CliRunner
+
+    from planner.cli import main
+
+    install_and_run = readme_commands()[0]
+    args = shlex.split(install_and_run.split("&&")[-1])
+    assert args[0].endswith("planner") and args[1] == "build"
+    args = [str(ROOT / a) if a.startswith("examples/") else a for a in args[1:]]
+    args[args.index("--out") + 1] = str(tmp_path / "hey")
+    result = CliRunner().invoke(main, args + ["--no-preview", "--no-plots"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "hey" / "HEY.ls").is_file()
