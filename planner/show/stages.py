@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.errors import InputError, LimitError
+from planner.errors import InputError, LimitError, SingularityError, UnreachableError
 
 #: Largest sampling step of the joint mapping and the limit checks, s (1 kHz).
 MAP_DT = 1e-3
@@ -191,7 +191,10 @@ def joint_stage(ctx) -> None:
                               payload=payload_of(show), **options)
 
     _say(ctx, f"mapping to joints (IK {show.ik.mode}, every {dt * 1e3:g} ms)")
-    jt = remap(1.0)
+    try:
+        jt = remap(1.0)
+    except (UnreachableError, SingularityError) as exc:
+        raise _with_pose(exc, ctx.X_BW) from exc
     ctx.robot, ctx.limits = robot, limits
     if not jt.report.ok:
         if not ctx.fit_limits:
@@ -236,6 +239,26 @@ def joint_stage(ctx) -> None:
     if notes:
         ctx.report["notes"] = notes
     ctx.stages.append("joints")
+
+
+def _with_pose(exc, X_BW):
+    """The same error, its message ending with the TCP pose (in B and in W): one line."""
+    from pydrake.math import RollPitchYaw, RotationMatrix
+
+    message = str(exc)
+    if exc.time is not None:
+        message = message.split(": ", 1)[1] if message.startswith("t=") else message
+    X = exc.pose
+    if X is not None:
+        X = np.asarray(X)
+        p_B = X[:3, 3]
+        p_W = (p_B - X_BW[:3, 3]) @ X_BW[:3, :3]
+        rpy = 0.0 + np.degrees(RollPitchYaw(RotationMatrix(X_BW[:3, :3].T @ X[:3, :3]))
+                         .vector())
+        message = (f"{message.rstrip('.')}; TCP at p_B = ({p_B[0]:.4f}, {p_B[1]:.4f}, "
+                   f"{p_B[2]:.4f}) m, p_W = ({p_W[0]:.4f}, {p_W[1]:.4f}, {p_W[2]:.4f}) m, "
+                   f"rpy in W ({rpy[0]:.1f}, {rpy[1]:.1f}, {rpy[2]:.1f})°")
+    return type(exc)(" ".join(message.split()), time=exc.time, pose=exc.pose)
 
 
 def position_margin(jt, limits) -> float:

@@ -384,3 +384,16 @@ def test_limits_section_adds_acceleration_and_torque_limits(tmp_path):
     # 0.2 kg at 5 cm from the flange: gravity alone adds about 0.2·9.81·lever N·m.
     extra = np.abs(heavy.joints.tau - none.joints.tau).max(axis=0)
     assert 0.05 < extra[1] < 2 and extra.max() < 2
+
+
+def test_a_singularity_stops_with_time_and_pose(tmp_path):
+    """The pen held vertical: the wrist passes q5 = 0 over the sheet (why hey.yaml tilts
+    it); one line with the time and the TCP pose, exit 1, nothing written."""
+    show = copy_hey(tmp_path, [("  rpy: [210, 0, 0]", "  rpy: [180, 0, 0]")])
+    result = run("build", show, "--out", tmp_path / "out")
+    assert result.exit_code == 1
+    assert result.output.count("\n") == 1
+    assert result.output.startswith("Error: t=") and "singular" in result.output
+    assert "TCP at p_B = (" in result.output and "rpy in W (180.0, 0.0, 0.0)°" in \
+        result.output
+    assert not (tmp_path / "out").exists()
