@@ -206,8 +206,15 @@ def joint_stage(ctx) -> None:
                 f"{ctx.refused_folder}; --fit-limits slows the show down until it fits):\n  "
                 + "\n  ".join(lines), time=first.t_start, joint=first.joint)
         _say(ctx, "slowing down to fit the limits (--fit-limits)")
+        trials = []
+
+        def remap_and_say(s: float):
+            trials.append(s)
+            _say(ctx, f"  trial {len(trials)}: durations × {s:.5g}")
+            return remap(s)
+
         try:
-            fit = fit_limits(remap)
+            fit = fit_limits(remap_and_say)
         except LimitError as exc:
             _refuse(ctx, jt, str(exc))
             raise

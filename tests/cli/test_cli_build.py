@@ -379,3 +379,30 @@ def test_summary_table(built):
         assert re.search(rf"^  {row}\s+\d+\.\d\d$", text, re.M), row
     assert re.search(r"limit margins \(peak \|value\|/limit\): velocity 0\.\d\d", text)
     assert "smallest clearance" in text and "not checked: acceleration, torque" in text
+
+
+@pytest.mark.parametrize("zone, expected", [(None, "z1"), (7, "zplanner7")])
+def test_an_abb_show_writes_rapid_that_reads_back_as_the_plan(tmp_path, zone, expected):
+    from planner.export.conventions import from_controller
+    from planner.export.readback import parse_rapid
+
+    write_library(tmp_path / "lib")
+    text = SMALL.replace("robot: fanuc_lrmate200ic", "robot: abb_irb120").replace(
+        "workspace: {translation: [0.40, 0.0, 0.10]}",
+        "workspace: {translation: [0.35, 0.05, 0.20], rotation: [5, 0, 30]}")
+    if zone is not None:
+        text += f"outputs: {{zone: {zone}}}\n"
+    path = write_show(tmp_path, text, name="abb.yaml")
+    result = build_show(load_show(path), tmp_path / "out", plots=False, preview=False)
+    assert "ABB.mod" in result.files and "trajectory.xml" in result.files
+    module = (tmp_path / "out" / "ABB.mod").read_text(encoding="utf-8")
+    program = parse_rapid(module)
+    assert set(program.zones[1:-1]) == {expected}
+    if zone is not None:
+        assert "zonedata zplanner7" in module
+    jt = result.joints
+    t = program.time_ms / 1000.0
+    k = np.clip(np.rint(t / jt.dt).astype(int), 0, jt.times.size - 1)
+    assert np.abs(jt.times[k] - t).max() <= 1e-3
+    q = from_controller("abb_irb120", program.joints)
+    assert np.degrees(np.abs(q - jt.q[k])).max() <= 1e-3
