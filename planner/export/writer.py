@@ -59,6 +59,11 @@ def write_outputs(folder, files: dict, *, force: bool = False,
         data[name] = bytes(value)
     if folder.exists() and not folder.is_dir():
         raise InputError("exists and is not a folder", name="folder", value=str(folder))
+    here, target = Path.cwd().resolve(), folder.resolve()
+    if target == here or target in here.parents:
+        raise InputError("the output folder is swapped whole: it cannot be the current "
+                         "folder or contain it", name="folder", value=str(folder),
+                         valid="a folder apart from the current one, e.g. out/NAME")
     existing = folder.is_dir()
     if existing and replace and not force and any(folder.iterdir()):
         raise InputError("the build folder is not empty; pass --force to replace it",

@@ -411,6 +411,11 @@ def _check_out(out: Path, show: Show, force: bool) -> None:
             raise InputError("the build folder would replace or be inside an input",
                              name="--out", value=str(out), valid=f"a folder apart from "
                              f"{path}")
+    here = Path.cwd().resolve()
+    if target == here or target in here.parents:
+        raise InputError("the output folder is swapped whole: it cannot be the current "
+                         "folder or contain it", name="--out", value=str(out),
+                         valid="a folder apart from the current one, e.g. out/NAME")
     if out.is_dir() and any(out.iterdir()) and not force:
         raise InputError("the build folder is not empty; pass --force to replace it",
                          name="--out", value=str(out))

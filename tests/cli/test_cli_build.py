@@ -406,3 +406,25 @@ def test_an_abb_show_writes_rapid_that_reads_back_as_the_plan(tmp_path, zone, ex
     assert np.abs(jt.times[k] - t).max() <= 1e-3
     q = from_controller("abb_irb120", program.joints)
     assert np.degrees(np.abs(q - jt.q[k])).max() <= 1e-3
+
+
+def test_the_current_folder_is_refused(built, tmp_path, monkeypatch):
+    from planner.show import items as show_items_module
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("composed before refusing the folder")
+
+    folder, path, cli, lib = built
+    monkeypatch.setattr(show_items_module, "compose_show", must_not_run)
+    (tmp_path / "sub").mkdir()
+    monkeypatch.chdir(tmp_path / "sub")
+    for out in (".", str(tmp_path)):
+        result = run("build", str(path), "--out", out, "--force", "--no-plots",
+                     "--no-preview")
+        assert result.exit_code == 2 and "cannot be the current folder" in result.output
+    assert [p.name for p in tmp_path.iterdir()] == ["sub"]
+    assert list((tmp_path / "sub").iterdir()) == []
+    from planner.errors import InputError
+
+    with pytest.raises(InputError, match="cannot be the current folder"):
+        write_outputs(".", {"a.txt": "a"}, force=True, replace=True)
