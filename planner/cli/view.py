@@ -51,21 +51,21 @@ def command(source, port, html, out, force, quiet, verbose):
     progress = progress_printer("view", quiet=quiet, verbose=verbose)
     temporary = None
     folder = Path(source)
-    if folder.is_file():
-        from planner.show import load_show
-        from planner.show.build import build_show
-
-        if out is None:
-            temporary = Path(tempfile.mkdtemp(prefix="planner-view-"))
-            out = temporary / "build"
-        result = build_show(load_show(folder), out, force=force, progress=progress,
-                            plots=False, preview=False)
-        if not quiet:
-            click.echo(f"built {source} → {out} in {result.seconds:.1f} s")
-        folder = Path(out)
-    elif out is not None:
+    if folder.is_dir() and out is not None:
         raise click.UsageError("--out is for a show file; BUILD_DIR is already built")
     try:
+        if folder.is_file():
+            from planner.show import load_show
+            from planner.show.build import build_show
+
+            if out is None:
+                temporary = Path(tempfile.mkdtemp(prefix="planner-view-"))
+                out = temporary / "build"
+            result = build_show(load_show(folder), out, force=force, progress=progress,
+                                plots=False, preview=False)
+            if not quiet:
+                click.echo(f"built {source} → {out} in {result.seconds:.1f} s")
+            folder = Path(out)
         build = load_build(folder)
         if not quiet:
             click.echo(f"{folder}: {build.robot}, {build.times.size} joint samples over "

@@ -132,11 +132,21 @@ def _ik_options(show) -> dict:
 
 def limits_of(show, robot):
     """`planner.robots.Limits` of the robot plus the show's ``limits`` (deg/s² → rad/s²)."""
+    import dataclasses
+
     from planner.robots import Limits
 
     acc = show.limits.acceleration
-    return Limits.of(robot, acceleration=None if acc is None else np.radians(acc),
-                     torque=show.limits.torque)
+    limits = Limits.of(robot, acceleration=None if acc is None else np.radians(acc),
+                       torque=show.limits.torque)
+    hint = {"acceleration": "give limits.acceleration in the show file (deg/s², per "
+                            "joint) to check them",
+            "torque": "give limits.torque in the show file (N·m, per joint) to check them"}
+    missing = {kind: why.split("; pass ")[0] + "; " + hint[kind] if kind in hint else why
+               for kind, why in limits.missing.items()}
+    sources = {kind: "show file" if src == "user" else src
+               for kind, src in limits.sources.items()}
+    return dataclasses.replace(limits, missing=missing, sources=sources)
 
 
 def payload_of(show):

@@ -100,3 +100,20 @@ def test_a_show_that_fails_to_build_is_an_error(tmp_path):
     made = make_build(tmp_path / "build")
     assert run("view", tmp_path / "build", "--out", tmp_path / "x").exit_code == 2
     del made
+
+
+def test_a_failed_build_leaves_no_temporary_folder(tmp_path):
+    import tempfile
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(HEY.read_text(encoding="utf-8").replace("rpy: [210, 0, 0]",
+                                                           "rpy: [180, 0, 0]"),
+                   encoding="utf-8")
+    import shutil
+
+    shutil.copytree(HEY.parent / "libraries", tmp_path / "libraries")
+    before = set(Path(tempfile.gettempdir()).glob("planner-view-*"))
+    result = run("view", bad, "--html", tmp_path / "x.html")
+    assert result.exit_code == 1 and "singular" in result.output
+    assert set(Path(tempfile.gettempdir()).glob("planner-view-*")) == before
+    assert not (tmp_path / "x.html").exists()
