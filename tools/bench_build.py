@@ -88,6 +88,10 @@ def main() -> None:
             for name, sec in t["stages"].items():
                 print(f"    {name:<12} {sec:7.3f} s  {100 * sec / total:5.1f} %")
             mapping = t.get("mapping", {})
+            if "limit report" in mapping:
+                share = 100 * mapping["limit report"] / total
+                print(f"    (limit checks, inside joints: {mapping['limit report']:.3f} s, "
+                      f"{share:.1f} %)")
             if mapping:
                 print("  inside the joint mapping: " + ", ".join(
                     f"{k} {v * 1e3:.1f} ms" for k, v in mapping.items()))
