@@ -83,9 +83,9 @@ def plot_tcp(path, times, pos, vel, acc, jerk, via_times=None) -> Path:
         for k in range(pos.shape[1]):
             axes[0].plot(via[inside], np.interp(via[inside], t, pos[:, k]), "o", ms=4,
                          color=VIA_COLOR, zorder=3)
-        for ax in axes:
-            for tv in via[inside]:
-                ax.axvline(tv, color=VIA_COLOR, lw=0.5, alpha=0.4)
+        for ax in axes:     # one collection per axis (an axvline each is 20× slower)
+            ax.vlines(via[inside], 0, 1, transform=ax.get_xaxis_transform(),
+                      color=VIA_COLOR, lw=0.5, alpha=0.4)
     axes[0].set_ylabel("position (m)")
     axes[0].legend(loc="upper right", fontsize=8)
     for ax, data, label in ((axes[1], vel, "speed (m/s)"), (axes[2], acc, "‖a‖ (m/s²)"),
