@@ -388,3 +388,64 @@ def test_scaled_mjto_is_the_mjto_of_the_scaled_duration(rng):
     fast = mjto(points, duration, method="newton").scaled(2 * duration)
     assert_allclose(fast.breaks, slow.breaks, rtol=0, atol=ATOL_TIME * duration)
     assert_allclose(fast.jerk_cost(), slow.info.cost, rtol=RTOL_COST)
+
+
+# ------------------------------------------------------- what success means
+def clustered_planted(rng, n, gap=3e-3):
+    """Planted rest-to-rest via points whose times cluster: every 10th gap is `gap` of
+    the mean (the gradient has no correct digits there; DESIGN: every method stalls
+    about 1e-5 above the optimum)."""
+    x0, xf = rng.normal(size=(2, 3))
+    motion = point_to_point(x0, xf, 2.0)
+    h = rng.uniform(0.5, 1.5, size=n - 1)
+    h[::10] = gap * h.mean()
+    times = 2.0 * np.concatenate([[0.0], np.cumsum(h)]) / h.sum()
+    return motion, times, motion.eval(times)
+
+
+@pytest.mark.parametrize("method", ["banded", "newton", "snopt"])
+def test_clustered_via_times_stall_is_reported_not_called_success(rng, method):
+    """Before: success=True with gradient_spread ~1e2 against the 1e-6 criterion. Now a
+    stall: success False, a 'stalled' status and a MjtoStallWarning; the trajectory is
+    still returned and never below the optimum."""
+    motion, times, points = clustered_planted(rng, 60)
+    with pytest.warns(MjtoStallWarning, match="stalled"):
+        traj = mjto(points, 2.0, method=method)
+    info = traj.info
+    assert not info.success and info.status.startswith("stalled")
+    assert info.gradient_spread > GRADIENT_SPREAD_TOLERANCE
+    assert info.predicted_decrease > 1e-10
+    assert info.cost >= motion.jerk_cost() * (1 - 1e-12)
+    assert info.cost <= info.initial_cost
+
+
+def test_success_by_predicted_decrease_is_at_the_optimum():
+    """Planted n = 200: ∂J*/∂h has only ~4 correct digits at the optimum itself (the
+    spread test cannot pass), but the exact Newton model certifies it: success, and the
+    cost is the planted optimum to 1e-10."""
+    rng = np.random.default_rng(200)
+    motion, times, points, _, _ = planted(rng, 200, rest=True)
+    traj = mjto(points, 2.0)
+    assert traj.info.success
+    assert traj.info.predicted_decrease <= 1e-10
+    assert_allclose(traj.info.cost, motion.jerk_cost(), rtol=1e-10)
+
+
+def test_blas_runs_on_one_thread_inside_mjto(monkeypatch):
+    """Small dense calls at OpenBLAS's default threads intermittently took 12–15 ms
+    instead of 0.18 ms; inside mjto BLAS is pinned to one thread."""
+    from threadpoolctl import threadpool_info
+
+    import planner.mj.optimal_times as ot
+
+    seen = []
+    original = np.linalg.eigh
+
+    def spy(a):
+        seen.append(max(p["num_threads"] for p in threadpool_info()
+                        if p["user_api"] == "blas"))
+        return original(a)
+
+    monkeypatch.setattr(ot.np.linalg, "eigh", spy)
+    mjto(np.random.default_rng(1).normal(size=(8, 3)), 1.0, method="newton")
+    assert seen and set(seen) == {1}
