@@ -6,9 +6,11 @@ in the caller's unit (metres or radians inside the planner).
 Public API:
     point_to_point(x0, xf, duration, *, start=None, end=None)
     mjtf(times, points, *, start=None, end=None, weights=None, solver="auto", ...)
-    mjto(points, duration, *, start=None, end=None, times=None, method="snopt", ...)
-    chord_times(points, duration)          default via times (Eq. 3.8)
-    optimal_cost(h, points, start, end)    J*(h), its gradient and Hessian
+    mjto(points, duration, *, start=None, end=None, times=None, method="banded", ...)
+    chord_times(points, duration)          distance-proportional via times (Eq. 3.8)
+    optimal_cost(h, points, start, end, derivatives=1, groups=None)
+                                           J*(h), its gradient and Hessian (or grouped)
+    hessian_product(h, points, start, end, vectors=V)   ∇²J*·V in O(n·k)
     blend_constant, blend_linear           the blending baselines of §3.6
     Trajectory, concatenate, refine        piecewise polynomials in normalized local time
 
@@ -18,18 +20,26 @@ pydrake is imported only when a MathematicalProgram is built (``mjtf(..., solver
 
 from planner.mj.blending import blend_constant, blend_linear
 from planner.mj.fixed_times import MjtfInfo, chord_times, mjtf
-from planner.mj.optimal_times import MjtoInfo, mjto, optimal_cost
+from planner.mj.optimal_times import (
+    MjtoInfo,
+    MjtoStallWarning,
+    hessian_product,
+    mjto,
+    optimal_cost,
+)
 from planner.mj.p2p import point_to_point
 from planner.mj.trajectory import Trajectory, concatenate, refine
 
 __all__ = [
     "MjtfInfo",
     "MjtoInfo",
+    "MjtoStallWarning",
     "Trajectory",
     "blend_constant",
     "blend_linear",
     "chord_times",
     "concatenate",
+    "hessian_product",
     "mjtf",
     "mjto",
     "optimal_cost",

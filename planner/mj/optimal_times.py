@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import solveh_banded
 
+from planner._checks import float_array
 from planner.errors import InputError, SolverError
 from planner.guarantees import MJTO_GRADIENT_SPREAD, MJTO_PREDICTED_DECREASE
 from planner.mj import _basis, _structured, _validate
@@ -161,8 +162,8 @@ def segment_cost_terms(h: np.ndarray, y: np.ndarray, order: int = 1):
     return out
 
 
-def optimal_cost(h, points, start=None, end=None, *, derivatives: int = 1):
-    """J*(h) and its gradient (and Hessian) with respect to the segment durations.
+def optimal_cost(h, points, start=None, end=None, *, derivatives: int = 1, groups=None):
+    """J*(h) and its exact gradient (and Hessian) with respect to the segment durations.
 
     Args:
         h: segment durations (n-1,), seconds, > 0.
@@ -170,10 +171,66 @@ def optimal_cost(h, points, start=None, end=None, *, derivatives: int = 1):
         start, end: ``None`` (rest) or (velocity, acceleration) pairs at the ends.
         derivatives: 0 → J; 1 → (J, g); 2 → (J, g, H) with the exact Hessian by
             implicit differentiation of the MJTF optimality conditions.
+        groups: ``None``, or durations grouped into k variables: an (n-1,) array of
+            integer labels 0…k-1 (duration i belongs to group groups[i]) or an (n-1, k)
+            matrix Q (h = h₀ + Q·x). Then g is Qᵀ∇J* (k,) and H is Qᵀ∇²J*Q (k, k): the
+            derivatives with respect to x, e.g. one time scale per primitive or one
+            variable per transition.
+
+    Cost: J and g are one banded MJTF solve and O(n·d) more (the gradient is the
+    envelope-theorem partial derivative of each segment's cost at fixed states, so it is
+    free after the solve); H is one banded solve with d·k right-hand sides, O(n·d·k)
+    (k = n-1 without groups: O(n²·d), use groups or `hessian_product` at scale).
+    Units: J in unit²/s⁵, g in unit²/s⁶, H in unit²/s⁷ (per unit of x for groups).
 
     Raises:
         InputError: bad input, named with its index and value (as in `mjtf`).
     """
+    pts, h, start, end = _cost_input(h, points, start, end)
+    if derivatives not in (0, 1, 2):
+        raise InputError("derivative order out of range", name="derivatives",
+                         value=derivatives, valid="0, 1 or 2")
+    if groups is None:
+        return _optimal_cost(h, pts, start, end, derivatives)
+    q = _group_matrix(groups, h.size)
+    if derivatives == 0:
+        return _optimal_cost(h, pts, start, end, 0)
+    z = solve_states(h, pts, start, end)
+    y = normalized_states(h, z)
+    terms = segment_cost_terms(h, y, derivatives)
+    cost, grad = float(terms[0].sum()), q.T @ terms[1]
+    if derivatives == 1:
+        return cost, grad
+    return cost, grad, q.T @ _hessian_apply(h, y, terms[2], q)
+
+
+def hessian_product(h, points, start=None, end=None, *, vectors):
+    """∇²J*(h) @ vectors in O(n·d·k) (one banded solve with d·k right-hand sides).
+
+    Args:
+        h, points, start, end: as in `optimal_cost`.
+        vectors: (n-1,) or (n-1, k) directions in duration space, seconds.
+
+    Returns:
+        (J, g, Hv): J* (unit²/s⁵), ∇J* (n-1,) and ∇²J*·vectors with the shape of
+        ``vectors`` (unit²/s⁷ per second of direction).
+    """
+    pts, h, start, end = _cost_input(h, points, start, end)
+    v = float_array(vectors, "vectors")
+    one = v.ndim == 1
+    v2 = v[:, None] if one else v
+    if v2.ndim != 2 or v2.shape[0] != h.size:
+        raise InputError("need one row per segment", name="vectors", value=v.shape,
+                         valid=f"shape ({h.size},) or ({h.size}, k)")
+    _validate.finite(v2, "vectors")
+    z = solve_states(h, pts, start, end)
+    y = normalized_states(h, z)
+    terms = segment_cost_terms(h, y, 2)
+    hv = _hessian_apply(h, y, terms[2], v2)
+    return float(terms[0].sum()), terms[1], hv[:, 0] if one else hv
+
+
+def _cost_input(h, points, start, end):
     pts = _validate.points_array(points)
     n, d = pts.shape
     try:
@@ -188,11 +245,29 @@ def optimal_cost(h, points, start=None, end=None, *, derivatives: int = 1):
         i = int(np.argmax(h <= 0))
         raise InputError("durations must be positive", name="h", index=i, value=h[i],
                          valid="> 0 s")
-    if derivatives not in (0, 1, 2):
-        raise InputError("derivative order out of range", name="derivatives",
-                         value=derivatives, valid="0, 1 or 2")
-    return _optimal_cost(h, pts, _validate.boundary(start, d, "start"),
-                         _validate.boundary(end, d, "end"), derivatives)
+    return (pts, h, _validate.boundary(start, d, "start"),
+            _validate.boundary(end, d, "end"))
+
+
+def _group_matrix(groups, m: int) -> np.ndarray:
+    """(m, k) matrix Q from integer labels (m,) or a given (m, k) matrix."""
+    try:
+        g = np.asarray(groups)
+    except (TypeError, ValueError):
+        raise InputError("not an array", name="groups", value=groups) from None
+    if g.ndim == 1:
+        if g.shape != (m,) or not np.issubdtype(g.dtype, np.integer) or np.any(g < 0):
+            raise InputError("labels must be m non-negative integers", name="groups",
+                             value=g.shape, valid=f"shape ({m},), integers >= 0")
+        q = np.zeros((m, int(g.max()) + 1))
+        q[np.arange(m), g] = 1.0
+        return q
+    if g.ndim != 2 or g.shape[0] != m:
+        raise InputError("need one row per segment", name="groups", value=g.shape,
+                         valid=f"shape ({m},) labels or ({m}, k)")
+    q = g.astype(float)
+    _validate.finite(q, "groups")
+    return q
 
 
 def _optimal_cost(h, points, start, end, derivatives=1):

@@ -179,3 +179,34 @@ def test_envelope_gradient_equals_lagrangian_derivative_from_kkt_multipliers(rng
         kkt_grad[i] = scale / built.duration * (sides[0] - sides[1]) / (2 * delta)
     # Clarabel's multipliers are accurate to ~1e-9 of the largest one (observed 1.4e-9).
     assert_allclose(kkt_grad, grad, rtol=1e-5, atol=1e-7 * np.max(np.abs(grad)))
+
+
+# ----------------------------------------------- grouped and matrix-free Hessian
+@pytest.mark.parametrize("rest", [True, False], ids=["rest", "moving-ends"])
+def test_hessian_product_and_groups_equal_the_dense_hessian(rng, rest):
+    """hessian_product(V) = H·V and groups=labels → (Qᵀg, QᵀHQ), against the dense H
+    (itself checked against finite differences above)."""
+    from planner.mj import hessian_product
+
+    h, points, start, end = random_cost_problem(rng, 31, 3, rest)
+    cost, grad, hess = optimal_cost(h, points, start, end, derivatives=2)
+    vectors = rng.normal(size=(h.size, 3))
+    c2, g2, hv = hessian_product(h, points, start, end, vectors=vectors)
+    assert c2 == cost and np.array_equal(g2, grad)
+    assert_allclose(hv, hess @ vectors, rtol=0, atol=1e-12 * np.max(np.abs(hess)))
+    one = hessian_product(h, points, start, end, vectors=vectors[:, 0])[2]
+    assert_allclose(one, hv[:, 0], rtol=0, atol=1e-13 * np.max(np.abs(hv)))
+    labels = np.repeat(np.arange(6), 5)
+    q = np.zeros((h.size, 6))
+    q[np.arange(h.size), labels] = 1.0
+    for groups in (labels, q):
+        c3, g3, h3 = optimal_cost(h, points, start, end, derivatives=2, groups=groups)
+        assert c3 == cost
+        assert_allclose(g3, q.T @ grad, rtol=1e-13)
+        assert_allclose(h3, q.T @ hess @ q, rtol=0, atol=1e-12 * np.max(np.abs(hess)))
+    # A time scale per group: d/dc J*(h + Q·diag(h)…) — a non-indicator Q works too.
+    scales = q * h[:, None]
+    _, g4, h4 = optimal_cost(h, points, start, end, derivatives=2, groups=scales)
+    assert_allclose(g4, scales.T @ grad, rtol=1e-13)
+    assert_allclose(h4, scales.T @ hess @ scales, rtol=0,
+                    atol=1e-12 * np.max(np.abs(scales.T @ hess @ scales)))
