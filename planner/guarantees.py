@@ -6,6 +6,12 @@ quotes them. Tolerances are relative to the scale of the quantity unless stated.
 #: 1–5, relative to the largest value of each derivative.
 MJTF_MATCHES_SCIPY = 1e-10
 
+#: MJTF (banded) against exact rational arithmetic over every accepted neighbouring-
+#: duration ratio (≥ `planner.mj.fixed_times.MIN_DURATION_RATIO`): via-point velocities
+#: and accelerations relative to their largest value, and J* relative.
+MJTF_EXACT_STATES = 1e-7
+MJTF_EXACT_COST = 1e-10
+
 #: The banded, Clarabel and OSQP MJTF solvers agree (relative, positions and derivatives).
 MJTF_SOLVERS_AGREE = 1e-9
 

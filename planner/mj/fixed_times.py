@@ -136,10 +136,12 @@ def mjtf(
                      valid="'auto', 'banded', 'clarabel', 'osqp'")
 
 
-#: Smallest ratio of neighbouring segment durations accepted: the solve over via-point
-#: states loses precision like eps/ratio² (tests/mj/test_numerics.py measures 7e-6 at 1e-6
-#: and 48 % of J* at 1e-8), so below this the result would be meaningless.
-MIN_DURATION_RATIO = 1e-7
+#: Smallest ratio of neighbouring segment durations accepted. Where a segment with both
+#: ends interior is that much shorter than its neighbours, the solve over via-point
+#: states loses precision like ε/ratio² (tests/mj/test_numerics.py, against exact
+#: arithmetic: worst state error 2e-8 at 1e-4, 2e-6 at 1e-5, 2e-4 at 1e-6); down to this
+#: limit the guarantees MJTF_EXACT_STATES (1e-7) and MJTF_EXACT_COST (1e-10) hold.
+MIN_DURATION_RATIO = 1e-4
 
 
 def _check_duration_ratios(h: np.ndarray) -> None:
@@ -150,8 +152,8 @@ def _check_duration_ratios(h: np.ndarray) -> None:
         i = int(np.argmin(ratio))
         raise InputError(
             f"segments {i} and {i + 1} last {h[i]:.3g} s and {h[i + 1]:.3g} s; below a "
-            f"ratio of {MIN_DURATION_RATIO:g} the solve loses all precision — merge the "
-            "nearly simultaneous via points or spread their times",
+            f"ratio of {MIN_DURATION_RATIO:g} the solve loses its guaranteed precision — "
+            "merge the nearly simultaneous via points or spread their times",
             name="times", index=i + 1, valid=f"neighbouring durations within a ratio of "
             f"{MIN_DURATION_RATIO:g}")
 

@@ -377,11 +377,11 @@ class _Outcome:
     stalled: bool = False
 
 
-#: Smallest default or requested minimum segment duration, as a fraction of the mean
-#: segment duration: below it the gradient with respect to a segment that short loses its
-#: digits (like ε/ratio³ against its neighbours, tests/mj/test_gradient.py) and MJTF its
-#: precision against the exact solution (tests/mj/test_numerics.py).
-MIN_FRACTION_FLOOR = 1e-4
+#: Smallest minimum segment duration accepted, as a fraction of the mean segment duration
+#: (the default): the gradient with respect to a segment r times shorter than its
+#: neighbours loses precision like ε/r³ (tests/mj/test_gradient.py, against exact
+#: arithmetic: 1e-6 kept at r = 1e-3, 1e-3 lost at 1e-4), and MJTF's states like ε/r².
+MIN_FRACTION_FLOOR = DEFAULT_MIN_FRACTION
 
 STARTS = ("auto", "best", "all", "given")
 

@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 from planner.errors import InputError, PlannerError
-from planner.mj import chord_times, mjtf, mjto, optimal_cost, point_to_point
+from planner.mj import (
+    chord_times,
+    hessian_product,
+    mjtf,
+    mjto,
+    optimal_cost,
+    point_to_point,
+)
 
 P = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [2.0, 1.0]])
 T = np.array([0.0, 1.0, 2.0, 3.0])
@@ -83,6 +90,18 @@ CASES = [
      None, r"min_duration: .*leaves no freedom \(got 0\.34\); valid: < duration/\(n-1\)"),
     ("min-duration-negative", lambda: mjto(P, 1.0, min_duration=-0.1), "min_duration",
      None, r"min_duration.*got -0\.1"),
+    ("min-duration-below-floor", lambda: mjto(P, 1.0, min_duration=1e-4), "min_duration",
+     None, r"min_duration: below this fraction of the mean segment duration J\* and its "
+     r"gradient lose their digits \(got 0\.0001\); valid: >= 0\.001 × duration/\(n-1\)"),
+    ("starts", lambda: mjto(P, 1.0, starts="random"), "starts", None,
+     r"starts: unknown global strategy \(got 'random'\); valid: 'auto', 'best', 'all', "
+     r"'given'"),
+    ("starts-given-without-times", lambda: mjto(P, 1.0, starts="given"), "times", None,
+     r"times: starts='given' needs times"),
+    ("hessian-product-rows", lambda: hessian_product([1, 1, 1], P, vectors=np.ones(2)),
+     "vectors", None, r"vectors: need one row per segment"),
+    ("groups-labels", lambda: optimal_cost([1, 1, 1], P, derivatives=2, groups=[0, -1, 1]),
+     "groups", None, r"groups: labels must be m non-negative integers"),
     ("mjto-guess-not-increasing", lambda: mjto(P, 1.0, times=[0, 0.5, 0.2, 1]), "times", 2,
      r"times\[2\]: must increase strictly \(got 0\.2\)"),
     ("mjto-guess-wrong-span", lambda: mjto(P, 1.0, times=[0, 0.5, 0.7, 2]), "times", None,

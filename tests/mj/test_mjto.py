@@ -351,7 +351,7 @@ def test_coincident_consecutive_points_collapse_to_a_stop(points, method):
     points = np.array(points)
     duration = 2.0
     limit = stop_limit_cost(points[0], points[1], points[3], duration)
-    for min_duration in (1e-3, 1e-4):
+    for min_duration in (1e-3, 3e-3):  # 1e-3 of the mean (2/3 s) is the floor
         traj = mjto(points, duration, min_duration=min_duration, method=method)
         # At (Newton: asymptotically, through its softmax, close to) the lower bound.
         assert (1 - 1e-9) * min_duration <= traj.info.durations[1] <= 1.05 * min_duration

@@ -10,53 +10,57 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.interpolate import make_interp_spline
 
+from planner.errors import InputError
+from planner.guarantees import MJTF_EXACT_COST, MJTF_EXACT_STATES
 from planner.mj import mjtf, mjto
+from planner.mj.fixed_times import MIN_DURATION_RATIO
 
 REST_3D = ([(1, np.zeros(3)), (2, np.zeros(3))], [(1, np.zeros(3)), (2, np.zeros(3))])
 
 
 # ------------------------------------------------------ short next to long
-def short_segment_case(rng, ratio):
-    """Four 1-s segments around one of `ratio` s; the short one moves ~ratio (smooth)."""
-    h = np.array([1.0, 1.0, ratio, 1.0, 1.0])
+def short_segment_case(rng, ratio, position=2):
+    """Five segments of ~1 s, segment `position` `ratio` times as long as its longer
+    neighbour and moving ~ratio (smooth)."""
+    h = rng.uniform(0.7, 1.3, size=5)
+    neighbours = [h[i] for i in (position - 1, position + 1) if 0 <= i < h.size]
+    h[position] = ratio * max(neighbours)
     times = np.concatenate([[0.0], np.cumsum(h)])
     x = rng.normal(size=6)
-    x[3] = x[2] + ratio * rng.normal()
+    x[position + 1] = x[position] + ratio * rng.normal()
     return times, x
 
 
-STATE_LAW = (
-    "the banded solve over via-point states loses precision like eps/ratio² (measured "
-    "relative state error 1e-13, 5e-9, 7e-6, 0.8 at ratios 1e-2, 1e-4, 1e-6, 1e-8; J* "
-    "48% off at 1e-8): the short segment's h⁻³ stiffness swamps the O(1) terms in the "
-    "Cholesky factor. scipy's B-spline collocation stays at 4e-11 / 2e-8 at 1e-6 / 1e-8.")
+# The banded solve over via-point states loses precision like ε/ratio² when a segment
+# with both ends interior is `ratio` times shorter than its neighbours (measured worst
+# relative state error over draws: 8e-11, 2e-8, 2e-6, 2e-4 at 1e-3 … 1e-6; at the first
+# or last segment nothing is lost). MIN_DURATION_RATIO refuses below 1e-4, where the
+# guarantee MJTF_EXACT_STATES (1e-7) still holds; J*, second order in the state error,
+# keeps MJTF_EXACT_COST (1e-10).
+@pytest.mark.parametrize("ratio", [1e-1, 1e-2, 1e-3, MIN_DURATION_RATIO * (1 + 1e-9)])
+@pytest.mark.parametrize("position", [0, 2, 4], ids=["first", "interior", "last"])
+def test_short_segment_states_and_cost_against_exact_arithmetic(rng, exact, ratio,
+                                                                position):
+    """Over the whole accepted range of neighbouring-duration ratios: states to 1e-7 of
+    their largest value and J* to 1e-10, relative, against exact rational arithmetic
+    (eight random draws each)."""
+    for _ in range(8):
+        times, x = short_segment_case(rng, ratio, position)
+        velocities, accelerations, cost = exact(times, x)
+        traj = mjtf(times, x)
+        assert_allclose(traj.info.velocities[:, 0], velocities, rtol=0,
+                        atol=MJTF_EXACT_STATES * np.max(np.abs(velocities)))
+        assert_allclose(traj.info.accelerations[:, 0], accelerations, rtol=0,
+                        atol=MJTF_EXACT_STATES * np.max(np.abs(accelerations)))
+        assert_allclose(traj.jerk_cost(), cost, rtol=MJTF_EXACT_COST)
 
 
-@pytest.mark.parametrize(
-    "ratio",
-    [1e-1, 1e-2, 1e-3, 1e-4,
-     pytest.param(1e-6, marks=pytest.mark.xfail(strict=True, reason=STATE_LAW)),
-     pytest.param(1e-8, marks=pytest.mark.xfail(strict=True, reason=STATE_LAW))],
-)
-def test_short_segment_states_and_cost_against_exact_arithmetic(rng, exact, ratio):
-    """Should hold down to the smallest durations MJTO produces (1e-3 of the mean by
-    default, lower on request): states to 1e-7 and J* to 1e-10, relative."""
-    times, x = short_segment_case(rng, ratio)
-    velocities, accelerations, cost = exact(times, x)
-    traj = mjtf(times, x)
-    assert_allclose(traj.info.velocities[:, 0], velocities, rtol=0,
-                    atol=1e-7 * np.max(np.abs(velocities)))
-    assert_allclose(traj.info.accelerations[:, 0], accelerations, rtol=0,
-                    atol=1e-7 * np.max(np.abs(accelerations)))
-    assert_allclose(traj.jerk_cost(), cost, rtol=1e-10)
-
-
-@pytest.mark.parametrize("ratio", [1e-2, 1e-4, 1e-6])
-def test_short_segment_cost_stays_precise_longer_than_the_states(rng, exact, ratio):
-    """J* is second order in the state error: still 1e-8 at ratio 1e-6."""
-    times, x = short_segment_case(rng, ratio)
-    _, _, cost = exact(times, x)
-    assert_allclose(mjtf(times, x).jerk_cost(), cost, rtol=1e-8)
+def test_ratios_where_the_guarantee_fails_are_refused(rng, exact):
+    """Just below the limit the interior state error is already ~1e-7 (measured 2e-6 at
+    1e-5): mjtf refuses rather than return it."""
+    times, x = short_segment_case(rng, MIN_DURATION_RATIO * 0.5)
+    with pytest.raises(InputError, match="ratio"):
+        mjtf(times, x)
 
 
 # --------------------------------------------------------- many via points
