@@ -24,7 +24,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from planner.mj import mjtf, mjto, point_to_point
-from planner.mj.optimal_times import _initial_guess, _Problem, _solve_scp
+from planner.mj.optimal_times import _Problem, _solve_scp, initial_guesses
 
 
 def best_time(func, repeat: int) -> float:
@@ -122,7 +122,7 @@ def bench_mjto(rng, scp_budget: float):
                     row[method], costs[method] = np.nan, np.nan
                     print(f"   {method} failed at n={n} ({case}): {str(exc)[:80]}")
             problem = _Problem(pts, zero, zero, duration, duration / (n - 1) * 1e-3)
-            h0, _ = _initial_guess(problem)  # the same start as mjto's default
+            h0 = min(initial_guesses(problem), key=lambda g: g[2])[1]  # mjto's start
             began = time.perf_counter()
             scp_cost, capped = _scp_with_budget(problem, h0, scp_budget)
             scp_time = time.perf_counter() - began

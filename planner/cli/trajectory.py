@@ -17,8 +17,8 @@ from planner.cli import handle_errors
               help="Via times: the file's 't' column, proportional to distance (Eq. 3.8), "
                    "or optimized (MJTO). Default: 'file' if there is a 't' column, else "
                    "'optimize'.")
-@click.option("--method", type=click.Choice(["snopt", "ipopt", "newton", "scp"]),
-              default="snopt", show_default=True, help="MJTO solver (with --timing optimize).")
+@click.option("--method", type=click.Choice(["banded", "snopt", "ipopt", "newton", "scp"]),
+              default="banded", show_default=True, help="MJTO solver (with --timing optimize).")
 @click.option("--dt", type=float, default=0.01, show_default=True,
               help="Output sampling step in seconds.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
