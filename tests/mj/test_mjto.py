@@ -449,3 +449,23 @@ def test_blas_runs_on_one_thread_inside_mjto(monkeypatch):
     monkeypatch.setattr(ot.np.linalg, "eigh", spy)
     mjto(np.random.default_rng(1).normal(size=(8, 3)), 1.0, method="newton")
     assert seen and set(seen) == {1}
+
+
+def test_default_solves_the_mathematical_program_snopt_solves(rng):
+    """The banded method's answer is feasible for the NLP SNOPT/IPOPT solve (`info.nlp()`),
+    its cost there is log J*, and SNOPT started from it stays put."""
+    from pydrake.solvers import SnoptSolver
+
+    points, duration, start, end = random_problem(rng, 12, 3, rest=False)
+    traj = mjto(points, duration, start=start, end=end)
+    assert traj.info.method == "banded" and traj.info.program is None
+    built = traj.info.nlp()
+    prog = built.program
+    u = built.initial_guess(traj.info.durations)
+    assert all(prog.CheckSatisfied(c, u, 1e-10) for c in prog.GetAllConstraints())
+    assert_allclose(sum(c.evaluator().Eval(u)[0] for c in prog.GetAllCosts()),
+                    np.log(traj.info.cost), rtol=1e-13)
+    result = SnoptSolver().Solve(prog, u)
+    assert result.is_success()
+    assert_allclose(np.exp(result.get_optimal_cost()), traj.info.cost, rtol=1e-10)
+    assert_allclose(result.GetSolution(built.log_durations), u, rtol=0, atol=1e-6)
