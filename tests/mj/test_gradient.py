@@ -83,7 +83,8 @@ def short_segment_problem(rng, ratio):
      pytest.param(1e-4, marks=pytest.mark.xfail(strict=True, reason=(
          "gradient of J* w.r.t. a short segment loses precision like eps/ratio³ "
          "(measured 1e-3 relative at ratio 1e-4, 0.27 at 1e-5): the envelope formula at "
-         "fixed physical states cancels O(h·v) terms down to O(h³·jerk)")))],
+         "fixed physical states cancels O(h·v) terms down to O(h³·jerk); so mjto refuses "
+         "a min_duration below 1e-3 of the mean segment duration")))],
 )
 def test_gradient_with_a_short_segment_against_exact_arithmetic(rng, exact, ratio):
     """J* and ∂J*/∂h next to a segment `ratio` times shorter than its neighbours, against

@@ -363,14 +363,17 @@ def test_coincident_consecutive_points_collapse_to_a_stop(points, method):
 
 def test_scp_on_coincident_points_fails_loudly_or_stays_above_the_optimum():
     """The slow reference does not converge on the 2-D stop within 50 sweeps (observed):
-    it must say so with a SolverError, never return a cost below the optimum."""
+    it must say so — a SolverError, or a stall (not success, with a MjtoStallWarning) —
+    never return a cost below the optimum."""
     points = [[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [2.0, 0.0]]
     best = mjto(points, 2.0, method="newton")
     try:
-        scp = mjto(points, 2.0, method="scp", max_iterations=50)
+        with pytest.warns(MjtoStallWarning):
+            scp = mjto(points, 2.0, method="scp", max_iterations=50)
     except SolverError as exc:
         assert "scp" in str(exc)
     else:
+        assert not scp.info.success
         assert scp.info.cost >= best.info.cost * (1 - 1e-12)
 
 
