@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """MJTO at scale: the default (banded Newton) against the reference methods, one run.
 
-    python tools/bench_mjto.py            # n = 20, 50, 200, 1,000, 5,000 (a few minutes)
+    python tools/bench_mjto.py            # n = 20 … 10,000 (a few minutes)
     python tools/bench_mjto.py --quick    # n ≤ 1,000, references capped lower
 
 Prints, never asserts. For each case (3-D random walk, rest to rest; "planted": samples of
@@ -52,12 +52,19 @@ def problem(case, n, rng):
     return points, 0.25 * n, None, None, None
 
 
+#: CPU seconds of the last `timed` call's best repetition (the machine is shared: CPU
+#: time is what the solve costs without the other processes).
+LAST_CPU = [0.0]
+
+
 def timed(func, repeat):
     best, out = np.inf, None
     for _ in range(repeat):
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), time.process_time()
         out = func()
-        best = min(best, time.perf_counter() - began)
+        elapsed = time.perf_counter() - began
+        if elapsed < best:
+            best, LAST_CPU[0] = elapsed, time.process_time() - cpu
     return best, out
 
 
@@ -70,14 +77,14 @@ def run_scp(points, duration, start, end, budget):
     rest = (np.zeros(d), np.zeros(d))
     problem = _Problem(points, start or rest, end or rest, duration,
                        duration / (points.shape[0] - 1) * 1e-3)
-    began = time.perf_counter()
+    began, cpu = time.perf_counter(), time.process_time()
     h = min(initial_guesses(problem), key=lambda g: g[2])[1]
     while True:
         out = _solve_scp(problem, h, 1e-9, 20)
         h = out.h
         elapsed = time.perf_counter() - began
         if out.success or elapsed > budget:
-            return elapsed, out.history[-1], False
+            return elapsed, out.history[-1], False, time.process_time() - cpu
 
 
 def run(points, duration, start, end, method, repeat, **kwargs):
@@ -88,15 +95,15 @@ def run(points, duration, start, end, method, repeat, **kwargs):
                                                method=method, **kwargs), repeat)
         except Exception as exc:  # noqa: BLE001 - report, don't stop the benchmark
             print(f"   {method} failed: {str(exc)[:90]}")
-            return np.nan, np.nan, False
+            return np.nan, np.nan, False, np.nan
     stalled = any(issubclass(w.category, MjtoStallWarning) for w in caught)
-    return elapsed, traj.info.cost, traj.info.success and not stalled
+    return elapsed, traj.info.cost, traj.info.success and not stalled, LAST_CPU[0]
 
 
 def bench_methods(sizes, caps, rng):
     methods = ["banded", "snopt", "newton", "ipopt", "scp"]
     print("1. MJTO (3-D), total time of mjto(...); reference / default in the same run")
-    print(f"{'case':>8} {'n':>5} {'method':>7} {'ms':>10} {'× default':>10} "
+    print(f"{'case':>8} {'n':>5} {'method':>7} {'ms':>10} {'cpu ms':>9} {'× default':>10} "
           f"{'J/best − 1':>11} {'certified':>9}")
     mjto(np.random.default_rng(0).normal(size=(6, 3)), 1.0, method="snopt")  # load SNOPT
     for case in ("random", "planted", "moving"):
@@ -118,8 +125,9 @@ def bench_methods(sizes, caps, rng):
                 if method not in results:
                     print(f"{case:>8} {n:>5} {method:>7} {'— (capped)':>10}")
                     continue
-                t, c, ok = results[method]
-                print(f"{case:>8} {n:>5} {method:>7} {t * 1e3:>10.1f} {t / base:>10.1f} "
+                t, c, ok, cpu = results[method]
+                print(f"{case:>8} {n:>5} {method:>7} {t * 1e3:>10.1f} {cpu * 1e3:>9.1f} "
+                      f"{t / base:>10.1f} "
                       f"{c / best - 1:>11.1e} {'yes' if ok else 'no':>9}")
     print("   best = the lowest cost found by any method (planted: the known optimum)")
 
@@ -134,8 +142,8 @@ def bench_global(sizes, seeds, rng):
         above, worst = 0, 1.0
         for _ in range(seeds):
             points, duration, start, end, _ = problem("moving", n, rng)
-            ta, ca, _ = run(points, duration, start, end, "banded", 1)
-            to, co, _ = run(points, duration, start, end, "banded", 1, starts="best")
+            ta, ca, _, _ = run(points, duration, start, end, "banded", 1)
+            to, co, _, _ = run(points, duration, start, end, "banded", 1, starts="best")
             t_all += ta
             t_one += to
             if co > ca * (1 + 1e-9):
@@ -150,7 +158,7 @@ def main():
     parser.add_argument("--quick", action="store_true", help="n ≤ 1,000, lower caps")
     args = parser.parse_args()
     rng = np.random.default_rng(20261215)
-    sizes = [20, 50, 200, 1000] if args.quick else [20, 50, 200, 1000, 5000]
+    sizes = [20, 50, 200, 1000] if args.quick else [20, 50, 200, 1000, 5000, 10000]
     bench_methods(sizes, QUICK_CAPS if args.quick else CAPS, rng)
     bench_global([30, 200] if args.quick else [30, 200, 1000], 10 if args.quick else 20,
                  rng)
