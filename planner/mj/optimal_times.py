@@ -410,8 +410,8 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
             alternation, a slow reference).
         starts: the global strategy. Starting guesses are uniform times, distance-
             proportional times (Eq. 3.8), the 1-D minimum-jerk time law applied to each
-            point's share of the path length (with the end speeds too when the ends
-            move) and ``times`` if given. ``"auto"``: from every guess when an end
+            point's share of the path length (with the end speeds when the ends move)
+            and ``times`` if given. ``"auto"``: from every guess when an end
             velocity or acceleration is non-zero (J*(h) then has strict local minima),
             else from the cheapest; ``"best"``: from the cheapest only; ``"all"``: from
             every guess; ``"given"``: from ``times`` only (a warm start: one local
@@ -625,6 +625,7 @@ def initial_guesses(problem: _Problem, given=None, *, only_given=False):
     """Starting durations [(name, h, J*)]: the given ones, uniform, distance-proportional
     (Eq. 3.8), and the 1-D minimum-jerk time law (with the end speeds when they move).
 
+
     Each is raised to h_min and rescaled to sum to T. Costs one MJTF solve per guess.
     """
     m = problem.points.shape[0] - 1
@@ -638,9 +639,12 @@ def initial_guesses(problem: _Problem, given=None, *, only_given=False):
     if np.all(dist > 1e-12 * max(float(np.max(np.abs(problem.points))), 1.0)):
         raw.append(("chord", problem.duration * dist / dist.sum()))
     if dist.sum() > 0 and m > 1:
-        raw.append(("time law", _time_law(dist, problem, speeds=False)))
-        if problem.ends_move:
-            raw.append(("time law with end speeds", _time_law(dist, problem, speeds=True)))
+        # With moving ends the rest-to-rest law is left out: on planted cases (n = 50,
+        # 40 seeds) it led to a local minimum 25–240× above the optimum every time,
+        # while the law with the end speeds never did (chord 4, uniform 1 of 40).
+        raw.append(("time law with end speeds", _time_law(dist, problem, speeds=True))
+                   if problem.ends_move else
+                   ("time law", _time_law(dist, problem, speeds=False)))
     return _lifted(problem, raw)
 
 

@@ -275,20 +275,29 @@ def test_moving_ends_j_star_has_strict_local_minima():
 @pytest.mark.parametrize("method", ["banded", "newton", "snopt"])
 @pytest.mark.parametrize("seed", sorted(set(LOCAL_MINIMUM_SEEDS.values())))
 def test_planted_moving_ends_n50_global_optimum(method, seed):
+    _assert_planted_global_optimum(method, seed)
+
+
+# Seeds where a start from chord (0, 28, 29) or uniform times (31) alone ends 18–44x above.
+@pytest.mark.parametrize("seed", [28, 29, 31])
+def test_planted_moving_ends_n50_global_optimum_more_seeds(seed):
+    _assert_planted_global_optimum("banded", seed)
+
+
+def _assert_planted_global_optimum(method, seed):
     """The default global strategy (every guess when the ends move) finds the planted
     optimum where one start stopped at a local minimum (failed before the strategy)."""
     motion, times, points, start, end = planted(np.random.default_rng(seed), 50, rest=False)
     traj = mjto(points, 2.0, start=start, end=end, method=method)
-    assert traj.info.success and len(traj.info.starts) >= 4
+    assert traj.info.success and len(traj.info.starts) == 3
     assert_allclose(traj.info.cost, motion.jerk_cost(), rtol=1e-10)
     assert traj.info.cost == min(traj.info.start_costs)
 
 
 @pytest.mark.parametrize("seed", range(20))
 def test_moving_ends_default_is_the_best_of_many_starts(seed):
-    """Random moving-end problems at n = 30 (2 of 20 ended 30x above the best of 13
-    starts before the global strategy): the default is within 1e-9 of the best of its own
-    guesses and 8 random starts, each solved from that start alone."""
+    """Random moving-end problems at n = 30: the default is within 1e-9 of the best of
+    its own guesses and 8 random starts, each solved from that start alone."""
     rng = np.random.default_rng(seed)
     points, duration, start, end = random_problem(rng, 30, 3, rest=False)
     traj = mjto(points, duration, start=start, end=end)
