@@ -39,12 +39,17 @@ SCP_BUDGET = 10.0
 
 def problem(case, n, rng):
     """(points, duration, start, end, known optimal cost or None)."""
-    if case == "planted":
+    if case in ("planted", "planted-moving"):
         x0, xf = rng.normal(size=(2, 3))
-        motion = point_to_point(x0, xf, 1.0)
+        ends = {}
+        if case == "planted-moving":
+            ends = {"start": (rng.normal(size=3), rng.normal(size=3)),
+                    "end": (rng.normal(size=3), rng.normal(size=3))}
+        motion = point_to_point(x0, xf, 1.0, **ends)
         gaps = rng.uniform(0.5, 1.5, n - 1)
         times = np.concatenate([[0.0], np.cumsum(gaps)]) / gaps.sum()
-        return motion.eval(times), 1.0, None, None, motion.jerk_cost()
+        return (motion.eval(times), 1.0, ends.get("start"), ends.get("end"),
+                motion.jerk_cost())
     points = np.cumsum(rng.normal(size=(n, 3)), axis=0)
     if case == "moving":
         return (points, 0.25 * n, (rng.normal(size=3), rng.normal(size=3)),
@@ -134,23 +139,26 @@ def bench_methods(sizes, caps, rng):
 
 def bench_global(sizes, seeds, rng):
     print("\n2. Global strategy on moving ends: default (every guess) / one start "
-          "(cheapest guess)")
-    print(f"{'n':>6} {'default ms':>11} {'one start ms':>13} {'ratio':>6} "
-          f"{'one start above best':>21} {'worst one-start J/best':>23}")
-    for n in sizes:
-        t_all = t_one = 0.0
-        above, worst = 0, 1.0
-        for _ in range(seeds):
-            points, duration, start, end, _ = problem("moving", n, rng)
-            ta, ca, _, _ = run(points, duration, start, end, "banded", 1)
-            to, co, _, _ = run(points, duration, start, end, "banded", 1, starts="best")
-            t_all += ta
-            t_one += to
-            if co > ca * (1 + 1e-9):
-                above += 1
-                worst = max(worst, co / ca)
-        print(f"{n:>6} {t_all / seeds * 1e3:>11.1f} {t_one / seeds * 1e3:>13.1f} "
-              f"{t_all / t_one:>6.1f} {above:>13d} of {seeds:<5d} {worst:>23.3g}")
+          "(the cheapest guess), mean over seeds")
+    print(f"{'case':>15} {'n':>6} {'default ms':>11} {'one start ms':>13} {'ratio':>6} "
+          f"{'one start above best':>21} {'worst J/best':>13}")
+    for case in ("moving", "planted-moving"):
+        for n in sizes:
+            t_all = t_one = 0.0
+            above, worst = 0, 1.0
+            for _ in range(seeds):
+                points, duration, start, end, _ = problem(case, n, rng)
+                ta, ca, _, _ = run(points, duration, start, end, "banded", 1)
+                to, co, _, _ = run(points, duration, start, end, "banded", 1,
+                                   starts="best")
+                t_all += ta
+                t_one += to
+                if co > ca * (1 + 1e-9):
+                    above += 1
+                    worst = max(worst, co / ca)
+            print(f"{case:>15} {n:>6} {t_all / seeds * 1e3:>11.1f} "
+                  f"{t_one / seeds * 1e3:>13.1f} {t_all / t_one:>6.1f} "
+                  f"{above:>13d} of {seeds:<5d} {worst:>13.3g}")
 
 
 def main():
