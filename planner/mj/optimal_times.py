@@ -489,14 +489,14 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
                                True, 0, [c0])
             else:
                 out, used = _solve_from(problem, h0, c0, method, tolerance, max_iterations)
-            outcomes[i] = (out, problem.cost(out.h, derivatives=0))
+            outcomes[i] = (out, problem.cost(out.h, derivatives=0), used)
             if not queue and m > 1 and starts != "given":
                 # A cheap check: the result must be no costlier than any guess.
-                best_cost = min(c for _, c in outcomes.values())
+                best_cost = min(c for _, c, _ in outcomes.values())
                 queue = [j for j in order if j not in outcomes
                          and guesses[j][2] < best_cost * (1 - 1e-12)][:1]
         best = min(outcomes, key=lambda i: outcomes[i][1])
-        out, cost = outcomes[best]
+        out, cost, used = outcomes[best]
         z = solve_states(out.h, pts, problem.start, problem.end)
         y = normalized_states(out.h, z)
         seg_cost, grad = segment_cost_terms(out.h, y, 1)
