@@ -487,6 +487,8 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
             if m == 1:
                 out = _Outcome(np.array([duration]), "single segment: nothing to optimize",
                                True, 0, [c0])
+            elif c0 <= 0.0:
+                out = _Outcome(h0, "J* = 0 at the start: the global minimum", True, 0, [c0])
             else:
                 out, used = _solve_from(problem, h0, c0, method, tolerance, max_iterations)
             outcomes[i] = (out, problem.cost(out.h, derivatives=0), used)
@@ -501,7 +503,7 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
         y = normalized_states(out.h, z)
         seg_cost, grad = segment_cost_terms(out.h, y, 1)
         spread = _gradient_spread(grad, out.h, h_min)
-        if m == 1:
+        if m == 1 or cost <= 0.0:
             predicted, certified = 0.0, True
         else:
             predicted, certified = _certify(problem, out.h)

@@ -481,3 +481,15 @@ def test_default_solves_the_mathematical_program_snopt_solves(rng):
     assert result.is_success()
     assert_allclose(np.exp(result.get_optimal_cost()), traj.info.cost, rtol=1e-10)
     assert_allclose(result.GetSolution(built.log_durations), u, rtol=0, atol=1e-6)
+
+
+def test_motionless_via_points_cost_nothing_at_any_times():
+    """All via points equal, at rest: J* = 0 for every h, the global minimum; no division
+    by J* (log J*, relative gradients) may turn it into NaN or an error."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        traj = mjto(np.ones((5, 3)), 1.0)
+    assert traj.info.success and traj.info.cost == 0.0
+    assert_allclose(traj.eval(np.linspace(0, 1, 11)), np.ones((11, 3)), rtol=0, atol=1e-15)
