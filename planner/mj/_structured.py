@@ -161,6 +161,13 @@ class Outcome:
     history: list
 
 
+#: Accepted iterations over which J* must fall by 1e-9 (relative), or the method stops
+#: as stalled: where ∂J*/∂h has no correct digits the steps still lower J* by rounding-
+#: level amounts for dozens of iterations. (A stall that is nonetheless optimal is
+#: certified as such by `predicted_decrease` in mjto.)
+STAGNATION_WINDOW = 5
+
+
 def _softmax(w, h_min, spare):
     s = np.exp(w - w.max())
     s /= s.sum()
@@ -237,6 +244,10 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
         h = trial.h
         point = complete(trial)
         history.append(point.cost)
+        if (len(history) > STAGNATION_WINDOW and history[-1 - STAGNATION_WINDOW]
+                - history[-1] <= 1e-9 * history[-1]):
+            return Outcome(h, f"stalled (J* lowered by less than 1e-9 over "
+                           f"{STAGNATION_WINDOW} iterations)", False, True, it, history)
 
 
 def _step(system: JointSystem, damping, resid, q):
