@@ -561,11 +561,18 @@ def _solve_from(problem, h0, c0, method, tolerance, max_iterations):
 @contextmanager
 def _single_blas_thread():
     """BLAS at one thread around the many small dense calls (OpenBLAS at 2 threads made
-    small `eigh`/solve calls take 12–15 ms instead of 0.18 ms, intermittently)."""
-    from threadpoolctl import threadpool_limits
+    small `eigh`/solve calls take 12–15 ms instead of 0.18 ms, intermittently). The
+    controller is made once: `threadpool_limits` alone rescans the loaded libraries at
+    every call (0.7 ms)."""
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController
 
-    with threadpool_limits(limits=1, user_api="blas"):
+        _CONTROLLER.append(ThreadpoolController())
+    with _CONTROLLER[0].limit(limits=1, user_api="blas"):
         yield
+
+
+_CONTROLLER = []
 
 
 #: Certified optimal when the Newton model on Σh = T (exact Hessian, positive definite)
