@@ -151,6 +151,7 @@ class JointSystem:
             return None
         return x[self.hpos]
 
+
 @dataclass
 class Outcome:
     h: np.ndarray
@@ -226,7 +227,7 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
                     damping *= 2.0
                 accepted = True
                 break
-            if predicted <= 1e-14 * point.cost:
+            if predicted <= 1e-14 * point.cost and actual > -1e-13 * point.cost:
                 # Below the resolution of J*: accept a step that shrinks the gradient.
                 candidate = complete(trial)
                 qc = trial.h - h_min
