@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import solveh_banded
 
+from planner._checks import float_array
 from planner.errors import InputError, SolverError
 from planner.guarantees import MJTO_GRADIENT_SPREAD, MJTO_PREDICTED_DECREASE
 from planner.mj import _basis, _structured, _validate
@@ -161,8 +162,8 @@ def segment_cost_terms(h: np.ndarray, y: np.ndarray, order: int = 1):
     return out
 
 
-def optimal_cost(h, points, start=None, end=None, *, derivatives: int = 1):
-    """J*(h) and its gradient (and Hessian) with respect to the segment durations.
+def optimal_cost(h, points, start=None, end=None, *, derivatives: int = 1, groups=None):
+    """J*(h) and its exact gradient (and Hessian) with respect to the segment durations.
 
     Args:
         h: segment durations (n-1,), seconds, > 0.
@@ -170,10 +171,66 @@ def optimal_cost(h, points, start=None, end=None, *, derivatives: int = 1):
         start, end: ``None`` (rest) or (velocity, acceleration) pairs at the ends.
         derivatives: 0 → J; 1 → (J, g); 2 → (J, g, H) with the exact Hessian by
             implicit differentiation of the MJTF optimality conditions.
+        groups: ``None``, or durations grouped into k variables: an (n-1,) array of
+            integer labels 0…k-1 (duration i belongs to group groups[i]) or an (n-1, k)
+            matrix Q (h = h₀ + Q·x). Then g is Qᵀ∇J* (k,) and H is Qᵀ∇²J*Q (k, k): the
+            derivatives with respect to x, e.g. one time scale per primitive or one
+            variable per transition.
+
+    Cost: J and g are one banded MJTF solve and O(n·d) more (the gradient is the
+    envelope-theorem partial derivative of each segment's cost at fixed states, so it is
+    free after the solve); H is one banded solve with d·k right-hand sides, O(n·d·k)
+    (k = n-1 without groups: O(n²·d), use groups or `hessian_product` at scale).
+    Units: J in unit²/s⁵, g in unit²/s⁶, H in unit²/s⁷ (per unit of x for groups).
 
     Raises:
         InputError: bad input, named with its index and value (as in `mjtf`).
     """
+    pts, h, start, end = _cost_input(h, points, start, end)
+    if derivatives not in (0, 1, 2):
+        raise InputError("derivative order out of range", name="derivatives",
+                         value=derivatives, valid="0, 1 or 2")
+    if groups is None:
+        return _optimal_cost(h, pts, start, end, derivatives)
+    q = _group_matrix(groups, h.size)
+    if derivatives == 0:
+        return _optimal_cost(h, pts, start, end, 0)
+    z = solve_states(h, pts, start, end)
+    y = normalized_states(h, z)
+    terms = segment_cost_terms(h, y, derivatives)
+    cost, grad = float(terms[0].sum()), q.T @ terms[1]
+    if derivatives == 1:
+        return cost, grad
+    return cost, grad, q.T @ _hessian_apply(h, y, terms[2], q)
+
+
+def hessian_product(h, points, start=None, end=None, *, vectors):
+    """∇²J*(h) @ vectors in O(n·d·k) (one banded solve with d·k right-hand sides).
+
+    Args:
+        h, points, start, end: as in `optimal_cost`.
+        vectors: (n-1,) or (n-1, k) directions in duration space, seconds.
+
+    Returns:
+        (J, g, Hv): J* (unit²/s⁵), ∇J* (n-1,) and ∇²J*·vectors with the shape of
+        ``vectors`` (unit²/s⁷ per second of direction).
+    """
+    pts, h, start, end = _cost_input(h, points, start, end)
+    v = float_array(vectors, "vectors")
+    one = v.ndim == 1
+    v2 = v[:, None] if one else v
+    if v2.ndim != 2 or v2.shape[0] != h.size:
+        raise InputError("need one row per segment", name="vectors", value=v.shape,
+                         valid=f"shape ({h.size},) or ({h.size}, k)")
+    _validate.finite(v2, "vectors")
+    z = solve_states(h, pts, start, end)
+    y = normalized_states(h, z)
+    terms = segment_cost_terms(h, y, 2)
+    hv = _hessian_apply(h, y, terms[2], v2)
+    return float(terms[0].sum()), terms[1], hv[:, 0] if one else hv
+
+
+def _cost_input(h, points, start, end):
     pts = _validate.points_array(points)
     n, d = pts.shape
     try:
@@ -188,11 +245,29 @@ def optimal_cost(h, points, start=None, end=None, *, derivatives: int = 1):
         i = int(np.argmax(h <= 0))
         raise InputError("durations must be positive", name="h", index=i, value=h[i],
                          valid="> 0 s")
-    if derivatives not in (0, 1, 2):
-        raise InputError("derivative order out of range", name="derivatives",
-                         value=derivatives, valid="0, 1 or 2")
-    return _optimal_cost(h, pts, _validate.boundary(start, d, "start"),
-                         _validate.boundary(end, d, "end"), derivatives)
+    return (pts, h, _validate.boundary(start, d, "start"),
+            _validate.boundary(end, d, "end"))
+
+
+def _group_matrix(groups, m: int) -> np.ndarray:
+    """(m, k) matrix Q from integer labels (m,) or a given (m, k) matrix."""
+    try:
+        g = np.asarray(groups)
+    except (TypeError, ValueError):
+        raise InputError("not an array", name="groups", value=groups) from None
+    if g.ndim == 1:
+        if g.shape != (m,) or not np.issubdtype(g.dtype, np.integer) or np.any(g < 0):
+            raise InputError("labels must be m non-negative integers", name="groups",
+                             value=g.shape, valid=f"shape ({m},), integers >= 0")
+        q = np.zeros((m, int(g.max()) + 1))
+        q[np.arange(m), g] = 1.0
+        return q
+    if g.ndim != 2 or g.shape[0] != m:
+        raise InputError("need one row per segment", name="groups", value=g.shape,
+                         valid=f"shape ({m},) labels or ({m}, k)")
+    q = g.astype(float)
+    _validate.finite(q, "groups")
+    return q
 
 
 def _optimal_cost(h, points, start, end, derivatives=1):
@@ -302,11 +377,11 @@ class _Outcome:
     stalled: bool = False
 
 
-#: Smallest default or requested minimum segment duration, as a fraction of the mean
-#: segment duration: below it the gradient with respect to a segment that short loses its
-#: digits (like ε/ratio³ against its neighbours, tests/mj/test_gradient.py) and MJTF its
-#: precision against the exact solution (tests/mj/test_numerics.py).
-MIN_FRACTION_FLOOR = 1e-4
+#: Smallest minimum segment duration accepted, as a fraction of the mean segment duration
+#: (the default): the gradient with respect to a segment r times shorter than its
+#: neighbours loses precision like ε/r³ (tests/mj/test_gradient.py, against exact
+#: arithmetic: 1e-6 kept at r = 1e-3, 1e-3 lost at 1e-4), and MJTF's states like ε/r².
+MIN_FRACTION_FLOOR = DEFAULT_MIN_FRACTION
 
 STARTS = ("auto", "best", "all", "given")
 
@@ -335,8 +410,8 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
             alternation, a slow reference).
         starts: the global strategy. Starting guesses are uniform times, distance-
             proportional times (Eq. 3.8), the 1-D minimum-jerk time law applied to each
-            point's share of the path length (with the end speeds too when the ends
-            move) and ``times`` if given. ``"auto"``: from every guess when an end
+            point's share of the path length (with the end speeds when the ends move)
+            and ``times`` if given. ``"auto"``: from every guess when an end
             velocity or acceleration is non-zero (J*(h) then has strict local minima),
             else from the cheapest; ``"best"``: from the cheapest only; ``"all"``: from
             every guess; ``"given"``: from ``times`` only (a warm start: one local
@@ -412,21 +487,23 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
             if m == 1:
                 out = _Outcome(np.array([duration]), "single segment: nothing to optimize",
                                True, 0, [c0])
+            elif c0 <= 0.0:
+                out = _Outcome(h0, "J* = 0 at the start: the global minimum", True, 0, [c0])
             else:
                 out, used = _solve_from(problem, h0, c0, method, tolerance, max_iterations)
-            outcomes[i] = (out, problem.cost(out.h, derivatives=0))
+            outcomes[i] = (out, problem.cost(out.h, derivatives=0), used)
             if not queue and m > 1 and starts != "given":
                 # A cheap check: the result must be no costlier than any guess.
-                best_cost = min(c for _, c in outcomes.values())
+                best_cost = min(c for _, c, _ in outcomes.values())
                 queue = [j for j in order if j not in outcomes
                          and guesses[j][2] < best_cost * (1 - 1e-12)][:1]
         best = min(outcomes, key=lambda i: outcomes[i][1])
-        out, cost = outcomes[best]
+        out, cost, used = outcomes[best]
         z = solve_states(out.h, pts, problem.start, problem.end)
         y = normalized_states(out.h, z)
         seg_cost, grad = segment_cost_terms(out.h, y, 1)
         spread = _gradient_spread(grad, out.h, h_min)
-        if m == 1:
+        if m == 1 or cost <= 0.0:
             predicted, certified = 0.0, True
         else:
             predicted, certified = _certify(problem, out.h)
@@ -484,11 +561,18 @@ def _solve_from(problem, h0, c0, method, tolerance, max_iterations):
 @contextmanager
 def _single_blas_thread():
     """BLAS at one thread around the many small dense calls (OpenBLAS at 2 threads made
-    small `eigh`/solve calls take 12–15 ms instead of 0.18 ms, intermittently)."""
-    from threadpoolctl import threadpool_limits
+    small `eigh`/solve calls take 12–15 ms instead of 0.18 ms, intermittently). The
+    controller is made once: `threadpool_limits` alone rescans the loaded libraries at
+    every call (0.7 ms)."""
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController
 
-    with threadpool_limits(limits=1, user_api="blas"):
+        _CONTROLLER.append(ThreadpoolController())
+    with _CONTROLLER[0].limit(limits=1, user_api="blas"):
         yield
+
+
+_CONTROLLER = []
 
 
 #: Certified optimal when the Newton model on Σh = T (exact Hessian, positive definite)
@@ -550,6 +634,7 @@ def initial_guesses(problem: _Problem, given=None, *, only_given=False):
     """Starting durations [(name, h, J*)]: the given ones, uniform, distance-proportional
     (Eq. 3.8), and the 1-D minimum-jerk time law (with the end speeds when they move).
 
+
     Each is raised to h_min and rescaled to sum to T. Costs one MJTF solve per guess.
     """
     m = problem.points.shape[0] - 1
@@ -563,9 +648,12 @@ def initial_guesses(problem: _Problem, given=None, *, only_given=False):
     if np.all(dist > 1e-12 * max(float(np.max(np.abs(problem.points))), 1.0)):
         raw.append(("chord", problem.duration * dist / dist.sum()))
     if dist.sum() > 0 and m > 1:
-        raw.append(("time law", _time_law(dist, problem, speeds=False)))
-        if problem.ends_move:
-            raw.append(("time law with end speeds", _time_law(dist, problem, speeds=True)))
+        # With moving ends the rest-to-rest law is left out: on planted cases (n = 50,
+        # 40 seeds) it led to a local minimum 25–240× above the optimum every time,
+        # while the law with the end speeds never did (chord 4, uniform 1 of 40).
+        raw.append(("time law with end speeds", _time_law(dist, problem, speeds=True))
+                   if problem.ends_move else
+                   ("time law", _time_law(dist, problem, speeds=False)))
     return _lifted(problem, raw)
 
 
