@@ -1,6 +1,13 @@
-"""Input checks shared by the subpackages: errors that name the argument, index and value."""
+"""Input checks shared by the subpackages: errors that name the argument, index and value.
+
+One set for the whole planner: numeric arrays (`float_array`, `finite`), positive finite
+scalars (`positive`), and shape messages (`shape_text`), so every module reports a bad
+input the same way.
+"""
 
 from __future__ import annotations
+
+import numbers
 
 import numpy as np
 
@@ -8,11 +15,29 @@ from planner.errors import InputError
 
 
 def float_array(value, name: str) -> np.ndarray:
-    """``value`` as a float array, or an `InputError` naming ``name``."""
+    """``value`` as a float array, or an `InputError` naming ``name``.
+
+    Strings, bytes, complex numbers and other non-real objects are refused (numpy would
+    parse ``"1.5"`` or drop an imaginary part silently).
+    """
     try:
-        return np.asarray(value, dtype=float)
+        raw = np.asarray(value)
     except (TypeError, ValueError) as exc:
         raise InputError(f"not numeric: {exc}", name=name) from None
+    kind = raw.dtype.kind
+    if kind in "biuf":
+        return np.array(raw, dtype=float)
+    if kind == "O":
+        flat = raw.ravel()
+        bad = next((v for v in flat if isinstance(v, (bool, np.bool_))
+                    or not isinstance(v, numbers.Real)), None)
+        if bad is None:
+            return raw.astype(float)
+        raise InputError("not a real number", name=name, value=bad)
+    what = {"c": "complex numbers", "U": "strings", "S": "bytes", "M": "dates",
+            "m": "time deltas"}.get(kind, f"values of type {raw.dtype}")
+    sample = raw.ravel()[0] if raw.size else None
+    raise InputError(f"not numeric: {what}", name=name, value=sample)
 
 
 def finite(arr: np.ndarray, name: str) -> None:
@@ -22,3 +47,25 @@ def finite(arr: np.ndarray, name: str) -> None:
         index = np.unravel_index(int(np.argmax(bad)), arr.shape)
         index = index[0] if len(index) == 1 else tuple(int(i) for i in index)
         raise InputError("must be finite", name=name, index=index, value=arr[index])
+
+
+def real(value, name: str) -> float:
+    """A finite real scalar (not a string, bool or complex number)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise InputError("not a real number", name=name, value=value)
+    value = float(value)
+    if not np.isfinite(value):
+        raise InputError("must be finite", name=name, value=value)
+    return value
+
+
+def positive(value, name: str, unit: str = "") -> float:
+    """A positive, finite real scalar."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise InputError("not a number", name=name, value=value)
+    value = float(value)
+    if not np.isfinite(value) or value <= 0:
+        raise InputError("must be positive and finite", name=name, value=value,
+                         valid=f"> 0{' ' + unit if unit else ''}")
+    return value
+

@@ -18,13 +18,15 @@ from planner.cli import handle_errors
                    "or optimized (MJTO). Default: 'file' if there is a 't' column, else "
                    "'optimize'.")
 @click.option("--method", type=click.Choice(["snopt", "ipopt", "newton", "scp"]),
-              default="snopt", show_default=True, help="MJTO solver (with --timing optimize).")
+              default=None, help="MJTO solver (only with --timing optimize; default snopt).")
 @click.option("--dt", type=float, default=0.01, show_default=True,
               help="Output sampling step in seconds.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="Write t, positions, velocities and accelerations to this CSV.")
+@click.option("--force", is_flag=True,
+              help="Overwrite the output file if it exists (never the input).")
 @handle_errors
-def command(points, duration, timing, method, dt, output):
+def command(points, duration, timing, method, dt, output, force):
     """Solve the minimum-jerk trajectory through the via points in POINTS (CSV).
 
     POINTS has a header of column names (e.g. x,y,z; any unit) and one via point per
@@ -34,9 +36,12 @@ def command(points, duration, timing, method, dt, output):
     import numpy as np
 
     from planner.errors import InputError
+    from planner.io import files
     from planner.io.csv_table import TIME_COLUMN, read_table, write_table
     from planner.mj import chord_times, mjtf, mjto
 
+    if output:  # before the solve: a bad output path must not cost a solve
+        files.check_output(output, force=force, inputs=[points])
     table = read_table(points)
     axes = [c for c in table.columns if c != TIME_COLUMN]
     if not axes:
@@ -53,6 +58,14 @@ def command(points, duration, timing, method, dt, output):
                              value=duration, valid=f"{times[-1] - times[0]:.9g} s (from 't')")
     elif duration is None:
         raise click.UsageError("--duration is required unless the file gives times")
+    if method is not None and timing != "optimize":
+        raise click.UsageError(f"--method {method} chooses the MJTO solver and has no effect "
+                               f"with --timing {timing}; drop it or use --timing optimize")
+    method = method or "snopt"
+    if output:  # a step too small for the duration fails before the solve, not after
+        from planner.mj.trajectory import sample_count
+
+        sample_count(times[-1] - times[0] if timing == "file" else duration, dt)
     began = time.perf_counter()
     try:
         if timing == "file":
@@ -74,7 +87,7 @@ def command(points, duration, timing, method, dt, output):
         click.echo(f"MJTO ({info.method}): {info.status}; {info.iterations} iterations, "
                    f"J from {info.initial_cost:.6g} to {info.cost:.6g}")
     if output:
-        t, values = traj.sample(dt, derivatives=2)
+        t, values = traj.sample(dt, derivatives=2)  # dt is checked here, before writing
         columns = [TIME_COLUMN] + axes + [f"d{c}" for c in axes] + [f"dd{c}" for c in axes]
         data = np.column_stack([t, values[0], values[1], values[2]])
         write_table(output, columns, data,

@@ -7,6 +7,7 @@ column, seconds) and for sampled trajectories.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError
+from planner.io import files
 
 #: Column holding times in seconds, when present.
 TIME_COLUMN = "t"
@@ -35,7 +37,8 @@ def read_table(path) -> Table:
     """Reads a numeric CSV; every error names the file, line and column."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        # utf-8-sig: a byte-order mark (spreadsheet exports) is not part of the header.
+        text = path.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror}", source=str(path)) from None
     rows = []
@@ -46,6 +49,10 @@ def read_table(path) -> Table:
         cells = [c.strip() for c in row]
         if header is None:
             header = tuple(cells)
+            if all(_is_number(c) for c in header):
+                raise InputError("the first row is numbers, not column names: add a "
+                                 "header row (e.g. x,y,z)", name="header",
+                                 value=list(header), source=f"{path}:{lineno}")
             if len(set(header)) != len(header) or any(not c for c in header):
                 raise InputError("column names must be unique and non-empty",
                                  name="header", value=list(header),
@@ -74,14 +81,28 @@ def read_table(path) -> Table:
     return Table(str(path), header, np.array(rows, dtype=float))
 
 
-def write_table(path, columns, values, *, comment: str | None = None) -> None:
-    """Writes a numeric CSV (``%.9g``), with an optional ``#`` comment line first."""
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+def format_table(columns, values, *, comment: str | None = None) -> str:
+    """A numeric CSV (``%.9g``) as text, with optional ``#`` comment lines first."""
     values = np.asarray(values, dtype=float)
-    with open(path, "w", encoding="utf-8", newline="") as handle:
-        if comment:
-            for line in comment.splitlines():
-                handle.write(f"# {line}\n")
-        writer = csv.writer(handle)
-        writer.writerow(columns)
-        for row in values:
-            writer.writerow([f"{v:.9g}" for v in row])
+    handle = io.StringIO(newline="")
+    if comment:
+        for line in comment.splitlines():
+            handle.write(f"# {line}\n")
+    writer = csv.writer(handle, lineterminator="\n")
+    writer.writerow(columns)
+    for row in values:
+        writer.writerow([f"{v:.9g}" for v in row])
+    return handle.getvalue()
+
+
+def write_table(path, columns, values, *, comment: str | None = None) -> None:
+    """Writes a numeric CSV (`format_table`) atomically (`planner.io.files`)."""
+    files.write_text(path, format_table(columns, values, comment=comment))

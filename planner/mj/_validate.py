@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner import _checks
 from planner._checks import finite, float_array
 from planner.errors import InputError
 
@@ -52,14 +53,8 @@ def times_array(times, count: int, name: str = "times") -> np.ndarray:
 
 
 def positive(value, name: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError("not a number", name=name, value=value) from None
-    if not np.isfinite(value) or value <= 0:
-        raise InputError("must be positive and finite", name=name, value=value,
-                         valid="> 0")
-    return value
+    """A positive, finite real number (`planner._checks.positive`)."""
+    return _checks.positive(value, name)
 
 
 def boundary(condition, dim: int, name: str):

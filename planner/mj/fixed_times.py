@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import LinAlgError, solveh_banded
 
+from planner._checks import real
 from planner.errors import InputError, SolverError
 from planner.mj import _basis, _validate
 from planner.mj.trajectory import Trajectory
@@ -63,6 +64,7 @@ def chord_times(points, duration: float, *, start_time: float = 0.0) -> np.ndarr
     """
     pts = _validate.points_array(points)
     duration = _validate.positive(duration, "duration")
+    start_time = real(start_time, "start_time")
     dist = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     scale = max(float(np.max(np.abs(pts))), 1.0)
     zero = dist <= 1e-12 * scale
@@ -73,7 +75,7 @@ def chord_times(points, duration: float, *, start_time: float = 0.0) -> np.ndarr
             "give their segment zero duration; remove the repeat or give times explicitly",
             name="points", index=i + 1, value=pts[i + 1],
         )
-    return float(start_time) + duration * np.concatenate([[0.0], np.cumsum(dist)]) / dist.sum()
+    return start_time + duration * np.concatenate([[0.0], np.cumsum(dist)]) / dist.sum()
 
 
 def mjtf(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner._checks import float_array
 from planner.errors import InputError
 from planner.mj import _validate
 from planner.mj.fixed_times import trajectory_from_states
@@ -21,8 +22,8 @@ def point_to_point(x0, xf, duration: float, *, start=None, end=None) -> Trajecto
 
     Rest to rest it is x0 + (xf − x0)(10s³ − 15s⁴ + 6s⁵) with J = 360‖xf − x0‖²/t_f⁵.
     """
-    p0 = np.atleast_1d(np.asarray(x0, dtype=float))
-    p1 = np.atleast_1d(np.asarray(xf, dtype=float))
+    p0 = np.atleast_1d(float_array(x0, "x0"))
+    p1 = np.atleast_1d(float_array(xf, "xf"))
     if p0.ndim != 1 or p0.shape != p1.shape:
         raise InputError("x0 and xf must be scalars or vectors of one length", name="xf",
                          value=p1.shape, valid=f"shape {p0.shape}")

@@ -199,7 +199,13 @@ def _sample_times(t: np.ndarray, sample_times) -> np.ndarray:
         frac = np.arange(k) / k
         samples = (t[:-1, None] + np.diff(t)[:, None] * frac[None, :]).ravel()
         return np.append(samples, t[-1])
-    samples = np.atleast_1d(np.asarray(sample_times, dtype=float))
+    samples = np.atleast_1d(_validate.float_array(sample_times, "sample_times"))
+    if samples.ndim != 1 or samples.size == 0:
+        # No sample time would mean no bound at all: the bound would be ignored silently.
+        raise InputError("bounds need at least one sample time", name="sample_times",
+                         value=samples.shape,
+                         valid="a non-empty 1-D array of times (s), or None for 8 per "
+                               "segment plus the via times")
     _validate.finite(samples, "sample_times")
     outside = (samples < t[0]) | (samples > t[-1])
     if outside.any():

@@ -17,8 +17,29 @@ from typing import Any
 
 import numpy as np
 
+from planner._checks import finite, float_array, positive, real
 from planner.errors import InputError
 from planner.mj import _basis
+
+#: Most samples `Trajectory.sample` returns (per derivative order): a step so small that
+#: it needs more is a mistake (1e-9 s over 10 s would need 10¹⁰ samples, tens of GB).
+MAX_SAMPLES = 10_000_000
+
+
+def sample_count(duration: float, dt: float) -> int:
+    """Number of samples of a ``duration`` sampled every ``dt`` (s), end included.
+
+    Raises:
+        InputError: ``dt`` not positive and finite, or more than `MAX_SAMPLES` samples.
+    """
+    dt = positive(dt, "dt", "s")
+    count = int(np.floor(duration / dt + 1e-9)) + 1
+    if count > MAX_SAMPLES:
+        raise InputError(f"sampling {duration:.6g} s every {dt:g} s needs {count:,} samples",
+                         name="dt", value=dt,
+                         valid=f">= {duration / (MAX_SAMPLES - 1):.3g} s (at most "
+                               f"{MAX_SAMPLES:,} samples)")
+    return count
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,8 +59,8 @@ class Trajectory:
     def __post_init__(self):
         # Copies: the arrays are made read-only below, which must neither freeze the
         # caller's arrays nor leave the trajectory aliased to (and mutable through) them.
-        breaks = np.array(self.breaks, dtype=float)
-        coefficients = np.array(self.coefficients, dtype=float)
+        breaks = float_array(self.breaks, "breaks")
+        coefficients = float_array(self.coefficients, "coefficients")
         if breaks.ndim != 1 or breaks.size < 2:
             raise InputError("need at least two breaks", name="breaks", value=breaks.shape)
         if coefficients.ndim != 3 or coefficients.shape[0] != breaks.size - 1:
@@ -48,6 +69,8 @@ class Trajectory:
                 name="coefficients",
                 value=coefficients.shape,
             )
+        finite(breaks, "breaks")
+        finite(coefficients, "coefficients")
         h = np.diff(breaks)
         if not np.all(h > 0):
             i = int(np.argmax(~(h > 0)))
@@ -104,11 +127,12 @@ class Trajectory:
     def _values(self, t, orders) -> np.ndarray:
         """Derivatives ``orders`` at times t, shape (len(orders), len(t), d): the segments
         are located and their coefficients gathered once for all orders."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        t = np.atleast_1d(float_array(t, "t"))
         if t.ndim != 1:
             raise InputError("times must be a scalar or a 1-D array", name="t", value=t.shape)
         for derivative in orders:
-            if not 0 <= derivative <= 5 or int(derivative) != derivative:
+            if isinstance(derivative, (bool, np.bool_)) or not isinstance(
+                    derivative, (int, np.integer)) or not 0 <= derivative <= 5:
                 raise InputError("derivative order out of range", name="derivative",
                                  value=derivative, valid="an integer 0…5")
         tol = 1e-9 * max(1.0, abs(self.end_time))
@@ -148,12 +172,13 @@ class Trajectory:
         Returns ``(t, values)`` with values of shape (derivatives+1, len(t), d): position,
         then velocity, … up to the requested derivative order.
         """
+        if isinstance(derivatives, (bool, np.bool_)) or not isinstance(
+                derivatives, (int, np.integer)) or not 0 <= derivatives <= 5:
+            raise InputError("derivative order out of range", name="derivatives",
+                             value=derivatives, valid="an integer 0…5")
+        count = sample_count(self.duration, dt)
         dt = float(dt)
-        if not np.isfinite(dt) or dt <= 0:
-            raise InputError("sampling step must be positive", name="dt", value=dt,
-                             valid="> 0 s")
-        count = int(np.floor(self.duration / dt + 1e-9))
-        t = self.start_time + dt * np.arange(count + 1)
+        t = self.start_time + dt * np.arange(count)
         # The end is always a sample; a remainder shorter than 1e-6·dt moves the last
         # grid sample onto the end rather than adding a sliver of a step.
         if self.end_time - t[-1] > 1e-6 * dt:
@@ -181,17 +206,15 @@ class Trajectory:
         Derivative r is multiplied by (T/T')ʳ and the jerk cost by (T/T')⁵; a minimum-jerk
         trajectory stays minimum-jerk. The start time is kept.
         """
-        duration = float(duration)
-        if not np.isfinite(duration) or duration <= 0:
-            raise InputError("duration must be positive", name="duration", value=duration,
-                             valid="> 0 s")
+        duration = positive(duration, "duration", "s")
         factor = duration / self.duration
         breaks = self.start_time + (self.breaks - self.start_time) * factor
         return Trajectory(breaks, self.coefficients)
 
     def shifted(self, start_time: float) -> Trajectory:
         """The same trajectory starting at ``start_time`` seconds."""
-        return Trajectory(self.breaks - self.start_time + float(start_time), self.coefficients)
+        start_time = real(start_time, "start_time")
+        return Trajectory(self.breaks - self.start_time + start_time, self.coefficients)
 
     def with_degree(self, degree: int) -> Trajectory:
         """The same trajectory with coefficients padded with zeros up to ``degree``."""

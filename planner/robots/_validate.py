@@ -13,12 +13,13 @@ from planner.robots.tolerances import RIGID_TOL
 def joints(q, name: str = "q", *, n: int = 6) -> tuple[np.ndarray, bool]:
     """Joint vectors as an (N, n) array, and whether the input was a single vector."""
     arr = as_float_array(q, name)
+    shape = arr.shape
     single = arr.ndim == 1
     if single:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != n:
         raise InputError(f"must have shape ({n},) or (N, {n}) (rad)", name=name,
-                         value=np.asarray(arr.shape), valid=f"last axis of length {n}")
+                         value=shape, valid=f"last axis of length {n}")
     finite(arr, name)
     return arr, single
 
@@ -27,7 +28,7 @@ def joint_vector(q, name: str = "q", *, n: int = 6) -> np.ndarray:
     """One joint vector, shape (n,), rad (an (N, n) stack is an error)."""
     arr, single = joints(q, name, n=n)
     if not single:
-        raise InputError("must be one joint vector", name=name, value=np.asarray(arr.shape),
+        raise InputError("must be one joint vector", name=name, value=arr.shape,
                          valid=f"shape ({n},)")
     return arr[0]
 
@@ -35,12 +36,13 @@ def joint_vector(q, name: str = "q", *, n: int = 6) -> np.ndarray:
 def poses(X, name: str = "X_BT") -> tuple[np.ndarray, bool]:
     """Homogeneous transforms as an (N, 4, 4) array, checked rigid; and whether single."""
     arr = as_float_array(X, name)
+    shape = arr.shape
     single = arr.ndim == 2
     if single:
         arr = arr[None]
     if arr.ndim != 3 or arr.shape[1:] != (4, 4):
         raise InputError("must have shape (4, 4) or (N, 4, 4)", name=name,
-                         value=np.asarray(arr.shape), valid="homogeneous transforms")
+                         value=shape, valid="homogeneous transforms")
     finite(arr, name)
     bottom = np.abs(arr[:, 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
     R = arr[:, :3, :3]
@@ -65,7 +67,7 @@ def times(t, count: int, name: str = "times") -> np.ndarray:
     arr = as_float_array(t, name)
     if arr.ndim != 1 or arr.size != count:
         raise InputError("must be a 1-D array with one time per pose", name=name,
-                         value=np.asarray(arr.shape), valid=f"shape ({count},)")
+                         value=arr.shape, valid=f"shape ({count},)")
     finite(arr, name)
     if arr.size >= 2:
         steps = np.diff(arr)

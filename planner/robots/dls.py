@@ -91,7 +91,7 @@ def _matrices(J) -> np.ndarray:
         raise InputError("not numeric", name="J") from None
     if arr.ndim < 2:
         raise InputError("must be a matrix or a stack of matrices", name="J",
-                         value=np.asarray(arr.shape), valid="shape (..., m, n)")
+                         value=arr.shape, valid="shape (..., m, n)")
     if not np.isfinite(arr).all():
         raise InputError("must be finite", name="J")
     return arr

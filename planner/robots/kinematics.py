@@ -129,7 +129,7 @@ class Kinematics:
         for value, name in ((V, "V"), (A, "A")):
             if value.shape != (N, 6):
                 raise InputError("must have one spatial vector [ω; v] per sample", name=name,
-                                 value=np.asarray(value.shape), valid=f"shape ({N}, 6)")
+                                 value=value.shape, valid=f"shape ({N}, 6)")
         X = np.empty((N, 4, 4))
         cond = np.empty(N)
         qd = np.empty((N, 6))
@@ -163,7 +163,7 @@ class Kinematics:
         vel, _ = _validate.joints(qd, "qd")
         if vel.shape != arr.shape:
             raise InputError("must have the same shape as q", name="qd",
-                             value=np.asarray(vel.shape), valid=f"shape {arr.shape}")
+                             value=vel.shape, valid=f"shape {arr.shape}")
         R, p = self._chain(arr)
         R_T, p_T = self._tcp(R[-1], p[-1])
         J = _jacobian(R, p, p_T)

@@ -31,10 +31,12 @@ come from the model file; no acceleration or torque limits are published for eit
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner._checks import positive
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
 from planner.robots import _validate
 from planner.robots._tracking import Tracks, choose_start
@@ -145,6 +147,16 @@ class Limits:
             sources["torque"] = "user"
         return cls(lower=lower, upper=upper, coupled=coupled, velocity=vel,
                    acceleration=acc, torque=tau, sources=sources, missing=missing)
+
+
+def _check_robot(robot) -> None:
+    from planner.robots.robot import Robot
+
+    if not isinstance(robot, Robot):
+        hint = (f"; load it first: planner.robots.load({robot!r})"
+                if isinstance(robot, (str, os.PathLike)) else "")
+        raise InputError(f"must be a loaded robot (planner.robots.Robot){hint}",
+                         name="robot", value=type(robot).__name__)
 
 
 def _positive(value, name: str, unit: str) -> np.ndarray:
@@ -424,11 +436,21 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
         SingularityError: a singular configuration or a discontinuity (time and pose).
         LimitError: with ``on_limit="raise"``, the earliest limit violation.
     """
+    _check_robot(robot)
     if ik not in ("analytic", "mixed"):
         raise InputError("unknown IK", name="ik", value=ik, valid="'analytic' or 'mixed'")
     if on_limit not in ("report", "raise"):
         raise InputError("unknown policy", name="on_limit", value=on_limit,
                          valid="'report' or 'raise'")
+    if limits is not None and not isinstance(limits, Limits):
+        raise InputError("must be a planner.robots.Limits (e.g. Limits.of(robot, "
+                         "acceleration=..., torque=...)) or None", name="limits",
+                         value=type(limits).__name__)
+    # NaN thresholds would switch the safety checks off (every comparison with NaN is
+    # False); negative ones would blame the path for the caller's mistake.
+    singular_condition = positive(singular_condition, "singular_condition")
+    tracking_tolerance = positive(tracking_tolerance, "tracking_tolerance", "m and rad")
+    jump_threshold = positive(jump_threshold, "jump_threshold", "rad")
     clock = _Clock()
     t, p, v, a = _sample_position(position, dt)
     clock.lap("sample position")

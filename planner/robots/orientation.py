@@ -269,7 +269,7 @@ def rotation_matrices(value, name: str = "orientation") -> tuple[np.ndarray, boo
     if arr.ndim != 3 or arr.shape[1:] != (3, 3):
         raise InputError("must be rotation matrices (3, 3) / (N, 3, 3) or quaternions "
                          "(4,) / (N, 4) as (w, x, y, z)", name=name,
-                         value=np.asarray(arr.shape))
+                         value=arr.shape)
     ortho = np.abs(np.einsum("nji,njk->nik", arr, arr) - np.eye(3)).max(axis=(1, 2))
     det = np.linalg.det(arr)
     bad = (ortho > RIGID_TOL) | (np.abs(det - 1.0) > RIGID_TOL)
@@ -300,7 +300,7 @@ def _times(t) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(t, dtype=float))
     if arr.ndim != 1 or not np.isfinite(arr).all():
         raise InputError("sample times must be a finite 1-D array (s)", name="t",
-                         value=np.asarray(arr.shape))
+                         value=arr.shape)
     return arr
 
 
@@ -321,7 +321,7 @@ class ConstantOrientation:
         R, single = rotation_matrices(self.R, "R")
         if not single:
             raise InputError("a constant orientation is one rotation", name="R",
-                             value=np.asarray(R.shape))
+                             value=R.shape)
         R = R[0].copy()
         R.setflags(write=False)
         object.__setattr__(self, "R", R)
@@ -361,7 +361,7 @@ class KeyOrientations:
             raise InputError("not numeric", name="times") from None
         if t.ndim != 1 or t.size != R.shape[0] or t.size < 2:
             raise InputError("need one time per key orientation, at least two",
-                             name="times", value=np.asarray(t.shape),
+                             name="times", value=t.shape,
                              valid=f"shape ({R.shape[0]},), n >= 2")
         if not np.isfinite(t).all():
             raise InputError("must be finite", name="times")
@@ -517,7 +517,7 @@ def _vectors(value, n: int, name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (n, 3) or not np.isfinite(arr).all():
         raise InputError("must be finite vectors of shape (N, 3)", name=name,
-                         value=np.asarray(arr.shape), valid=f"shape ({n}, 3)")
+                         value=arr.shape, valid=f"shape ({n}, 3)")
     return arr
 
 

@@ -111,7 +111,7 @@ def task_projector(task) -> np.ndarray:
                              value=arr)
         return np.diag(arr)
     if arr.shape != (6, 6) or not np.isfinite(arr).all():
-        raise InputError("must be a 6×6 matrix", name="task", value=np.asarray(arr.shape))
+        raise InputError("must be a 6×6 matrix", name="task", value=arr.shape)
     if np.abs(arr - arr.T).max() > 1e-12 or np.abs(arr @ arr - arr).max() > 1e-12:
         raise InputError("a task projector must be symmetric and idempotent (T = Tᵀ = T²)",
                          name="task", value=float(max(np.abs(arr - arr.T).max(),
@@ -150,7 +150,7 @@ class JointLimitAvoidance:
             arr = np.asarray(getattr(self, name), dtype=float)
             if arr.shape != (6,) or not np.isfinite(arr).all():
                 raise InputError("must be 6 finite joint limits (rad)", name=name,
-                                 value=np.asarray(arr.shape))
+                                 value=arr.shape)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "gain", _gain(self.gain, "gain"))
 
@@ -229,7 +229,7 @@ class TargetTracking:
             rate, _ = _validate.joints(self.rate, "rate")
             if rate.shape != arr.shape:
                 raise InputError("must have the same shape as target", name="rate",
-                                 value=np.asarray(rate.shape), valid=f"shape {arr.shape}")
+                                 value=rate.shape, valid=f"shape {arr.shape}")
             rate.setflags(write=False)
             object.__setattr__(self, "rate", rate)
 

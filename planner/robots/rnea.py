@@ -115,7 +115,7 @@ class ChainDynamics:
         for other, name in ((vel, "qd"), (acc, "qdd")):
             if other.shape != arr.shape:
                 raise InputError("must have the same shape as q", name=name,
-                                 value=np.asarray(other.shape), valid=f"shape {arr.shape}")
+                                 value=other.shape, valid=f"shape {arr.shape}")
         N = arr.shape[0]
         tau = np.empty((N, 6))
         qT, vT, aT = arr.T, vel.T, acc.T

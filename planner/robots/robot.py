@@ -161,7 +161,7 @@ class Robot:
         arr, single = _validate.poses(X_FT, "X_FT")
         if not single:
             raise InputError("must be one 4×4 transform", name="X_FT",
-                             value=np.asarray(arr.shape))
+                             value=arr.shape)
         tcp = arr[0].copy()
         tcp.setflags(write=False)
         return dataclasses.replace(self, X_FT=tcp)
@@ -342,14 +342,14 @@ class Robot:
             return np.broadcast_to(ref, (n, 6))
         if ref.shape[0] != n:
             raise InputError("must have one row per pose", name="q_ref",
-                             value=np.asarray(ref.shape), valid=f"shape (6,) or ({n}, 6)")
+                             value=ref.shape, valid=f"shape (6,) or ({n}, 6)")
         return ref
 
     @staticmethod
     def _same_count(q: np.ndarray, other: np.ndarray, name: str) -> None:
         if other.shape != q.shape:
             raise InputError("must have the same shape as q", name=name,
-                             value=np.asarray(other.shape), valid=f"shape {q.shape}")
+                             value=other.shape, valid=f"shape {q.shape}")
 
     def _set(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         positions = np.zeros(6)

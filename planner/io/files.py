@@ -1,0 +1,61 @@
+"""Writing output files safely: atomic replacement, no silent overwrite, never an input.
+
+Every file the planner writes goes through `write_text` / `write_bytes`: the content is
+written to a temporary file in the destination's folder, flushed to disk, then renamed
+over the destination (``os.replace``), so a reader (or a stop midway) sees either the old
+file or the complete new one. `check_output` is called *before* any long computation, so
+a bad output path fails at once instead of after the solve.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from planner.errors import InputError
+
+
+def check_output(path, *, force: bool = False, inputs=()) -> Path:
+    """Checks that ``path`` may be written; returns it as a `Path`.
+
+    Raises:
+        InputError: its folder does not exist, it is a folder, it is one of ``inputs``
+            (never overwritten, even with ``force``), or it exists and ``force`` is off.
+    """
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError("the output folder does not exist", name="output",
+                         value=str(parent), valid="an existing folder")
+    if path.is_dir():
+        raise InputError("is a folder, not a file", name="output", value=str(path))
+    for item in inputs:
+        item = Path(item)
+        if path.exists() and item.exists() and os.path.samefile(path, item):
+            raise InputError("would overwrite an input file", name="output",
+                             value=str(path), valid="a path other than the inputs")
+    if path.exists() and not force:
+        raise InputError("exists; pass --force to overwrite it", name="output",
+                         value=str(path))
+    return path
+
+
+def write_bytes(path, data: bytes) -> None:
+    """Writes ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_text(path, text: str) -> None:
+    """Writes ``text`` (UTF-8, newlines as given) to ``path`` atomically."""
+    write_bytes(path, text.encode("utf-8"))

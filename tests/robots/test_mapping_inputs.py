@@ -1,0 +1,54 @@
+"""map_trajectory refuses inputs that would switch its safety checks off or crash deep
+inside: NaN or non-positive thresholds, a robot's name instead of a robot, a wrong
+`limits` object."""
+
+import numpy as np
+import pytest
+from _paths import robot
+
+from planner.errors import InputError, SingularityError
+from planner.mj import point_to_point
+from planner.robots.mapping import map_trajectory
+
+NAME = "fanuc_lrmate200ic"
+
+
+def short_path():
+    r = robot(NAME)
+    X = r.fk(np.array([0.1, 0.3, -0.2, 0.4, -0.9, 0.2]))
+    p0 = X[:3, 3]
+    return point_to_point(p0, p0 + [0.0, 0.05, 0.02], 0.5), X[:3, :3]
+
+
+@pytest.mark.parametrize("key", ["jump_threshold", "tracking_tolerance",
+                                 "singular_condition"])
+@pytest.mark.parametrize("bad", [np.nan, -1.0, 0.0, np.inf, "1"], ids=str)
+def test_thresholds_must_be_positive_and_finite(key, bad):
+    pos, R = short_path()
+    with pytest.raises(InputError, match=rf"^{key}: "):
+        map_trajectory(robot(NAME), pos, R, ik="mixed", **{key: bad})
+
+
+def test_a_nan_jump_threshold_would_hide_a_jump():
+    """What the check guards: with the jump check off (threshold = inf is refused too),
+    a real discontinuity would pass; the smallest legal threshold catches it."""
+    pos, R = short_path()
+    with pytest.raises(SingularityError, match="jump"):
+        map_trajectory(robot(NAME), pos, R, jump_threshold=1e-9)
+
+
+def test_a_robot_name_says_to_load_it():
+    pos, R = short_path()
+    with pytest.raises(InputError, match=r"planner\.robots\.load\('fanuc_lrmate200ic'\)"):
+        map_trajectory(NAME, pos, R)
+
+
+def test_limits_must_be_a_limits_object():
+    pos, R = short_path()
+    with pytest.raises(InputError, match="^limits: must be a planner.robots.Limits"):
+        map_trajectory(robot(NAME), pos, R, limits="strict")
+
+
+def test_shape_errors_report_the_input_shape():
+    with pytest.raises(InputError, match=r"\(got \(5,\)\)"):
+        robot(NAME).fk(np.zeros(5))
