@@ -79,15 +79,19 @@ class InfeasibleError(SolverError):
 
 
 class KinematicsError(PlannerError):
-    """A pose or motion the arm cannot realize. Carries the time (s) and joint, where known."""
+    """A pose or motion the arm cannot realize. Carries the time (s) and joint, where known,
+    and for a stretch of samples the time it ends (``end_time``, s)."""
 
     def __init__(self, message: str, *, time: float | None = None, joint: int | None = None,
-                 pose=None):
+                 pose=None, end_time: float | None = None):
         self.time = time
+        self.end_time = end_time
         self.joint = joint
         self.pose = pose
         prefix = []
-        if time is not None:
+        if time is not None and end_time is not None and end_time > time:
+            prefix.append(f"t={time:.4f}…{end_time:.4f} s")
+        elif time is not None:
             prefix.append(f"t={time:.4f} s")
         if joint is not None:
             prefix.append(f"joint {joint}")

@@ -23,17 +23,13 @@ import numpy as np
 
 from planner.robots.choice import WRIST_NEAR_SINGULAR
 from planner.robots.ik import N_BRANCHES
+from planner.robots.ik import wrap_angle as wrap
 from planner.robots.tolerances import JUMP_THRESHOLD
 
 TWO_PI = 2.0 * np.pi
 
 #: Samples processed together when computing successors (keeps temporaries in cache).
 _CHUNK = 8192
-
-
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles moved by multiples of 2π into [−π, π]."""
-    return angle - TWO_PI * np.rint(angle * (1.0 / TWO_PI))
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,7 +104,7 @@ class Tracks:
             step = np.diff(Q, axis=0)
         else:
             step = Q[1:, cols] - Q[:-1, cols]
-        step -= TWO_PI * np.rint(step * (1.0 / TWO_PI))
+        step = wrap(step)
         d_self = np.sqrt(np.einsum("ncj,ncj->nc", step, step))
         with np.errstate(invalid="ignore"):
             own = 2.0 * d_self < gap[1:, cols >> 1]

@@ -34,7 +34,15 @@ def joint_vector(q, name: str = "q", *, n: int = 6) -> np.ndarray:
 
 
 def poses(X, name: str = "X_BT") -> tuple[np.ndarray, bool]:
-    """Homogeneous transforms as an (N, 4, 4) array, checked rigid; and whether single."""
+    """Homogeneous transforms as an (N, 4, 4) array, checked rigid; and whether single.
+
+    A pose is accepted when it is rigid to its own precision (`RIGID_TOL` for float64,
+    ``64·eps`` of its type for a float32 or float16 input) and its rotation is then
+    re-orthonormalized (nearest rotation, by SVD) so the solvers see an exact one.
+    """
+    raw = np.asarray(X)
+    eps = np.finfo(raw.dtype).eps if raw.dtype.kind == "f" else np.finfo(float).eps
+    tol = max(RIGID_TOL, 64.0 * float(eps))
     arr = as_float_array(X, name)
     shape = arr.shape
     single = arr.ndim == 2
@@ -48,17 +56,22 @@ def poses(X, name: str = "X_BT") -> tuple[np.ndarray, bool]:
     R = arr[:, :3, :3]
     ortho = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2))
     det = np.abs(np.linalg.det(R) - 1.0)
-    bad = (bottom != 0.0) | (ortho > RIGID_TOL) | (det > RIGID_TOL)
+    bad = (bottom != 0.0) | (ortho > tol) | (det > tol)
     if bad.any():
         i = int(np.argmax(bad))
         if bottom[i] != 0.0:
             why, value = "last row must be [0, 0, 0, 1]", arr[i, 3, :]
-        elif det[i] > RIGID_TOL and np.linalg.det(R[i]) < 0:
+        elif det[i] > tol and np.linalg.det(R[i]) < 0:
             why, value = "rotation part is a reflection (det < 0)", np.linalg.det(R[i])
         else:
             why, value = "rotation part is not orthonormal", max(ortho[i], det[i])
         raise InputError(why, name=name, index=None if single else i, value=value,
-                         valid=f"a rigid transform (orthonormality error <= {RIGID_TOL:g})")
+                         valid=f"a rigid transform (orthonormality error <= {tol:g} for "
+                               f"{raw.dtype} input)")
+    inexact = ortho > 1e-14
+    if inexact.any():
+        u, _, vt = np.linalg.svd(R[inexact])
+        arr[inexact, :3, :3] = u @ vt
     return arr, single
 
 

@@ -237,9 +237,13 @@ def reachable_everywhere(robot, t: np.ndarray, X: np.ndarray, q_ref: np.ndarray)
     none = ~result.reachable.any(axis=1)
     if none.any():
         i = int(np.argmax(none))
-        raise UnreachableError(f"the pose at t={t[i]:.4f} s is out of the arm's reach on "
-                               f"every IK branch (position {np.round(X[i, :3, 3], 4).tolist()}"
-                               " m)", time=float(t[i]), pose=X[i])
+        j = i + int(np.argmax(~none[i:])) - 1 if (~none[i:]).any() else none.size - 1
+        more = int(none[j + 1:].sum())
+        rest = (f"; {more} more unreachable sample(s) after t={t[j]:.4f} s" if more else "")
+        raise UnreachableError(
+            f"{j - i + 1} pose(s) out of the arm's reach on every IK branch, from position "
+            f"{np.round(X[i, :3, 3], 4).tolist()} m to {np.round(X[j, :3, 3], 4).tolist()} m"
+            f"{rest}", time=float(t[i]), end_time=float(t[j]), pose=X[i])
     return result
 
 

@@ -50,14 +50,18 @@ BRANCH_NAMES = tuple(
 )
 
 
+TWO_PI = 2.0 * np.pi
+
+
 def branch_index(shoulder: int, elbow: int, wrist: int) -> int:
     """Branch number of a (shoulder, elbow, wrist) bit triple, each 0 or 1."""
     return 4 * shoulder + 2 * elbow + wrist
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (−π, π]."""
-    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+def wrap_angle(angle: np.ndarray) -> np.ndarray:
+    """Angles moved by multiples of 2π into (−π, π] (the one wrap of planner.robots)."""
+    return angle - TWO_PI * np.ceil((angle - np.pi) * (1.0 / TWO_PI))
+
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,7 +120,7 @@ class ArmGeometry:
     @property
     def elbow_up_sign(self) -> float:
         """Sign of θ3 + β at the zero pose: the "up" elbow of the front shoulder."""
-        value = _wrap(np.array(self.dh.theta_offset[2] + self.beta))
+        value = wrap_angle(np.array(self.dh.theta_offset[2] + self.beta))
         return 1.0 if value >= 0 else -1.0
 
     # The solution -----------------------------------------------------------------------
@@ -201,7 +205,7 @@ class ArmGeometry:
         q[..., 3] = theta4 - off[3]
         q[..., 4] = theta5 - off[4]
         q[..., 5] = theta6 - off[5]
-        q = _wrap(q)
+        q = wrap_angle(q)
         ok = np.broadcast_to(reachable[:, :, None, None], shape)
         q[~ok] = np.nan
         return q.reshape(N, N_BRANCHES, 6)

@@ -118,3 +118,14 @@ def test_rnea_equals_drake_inverse_dynamics(name):
     tb = chain.inverse_dynamics(big, np.repeat(qd[:3], 3000, 0), np.repeat(qdd[:3], 3000, 0))
     np.testing.assert_allclose(tb[::3000], ref[:3], atol=1e-12)
     np.testing.assert_allclose(tb[8999], ref[2], atol=1e-12)
+
+
+def test_the_one_angle_wrap_lands_in_minus_pi_exclusive_to_pi():
+    from planner.robots.ik import wrap_angle
+
+    x = np.concatenate([np.linspace(-20, 20, 4001), [np.pi, -np.pi, 3 * np.pi, -3 * np.pi]])
+    w = wrap_angle(x)
+    assert (w > -np.pi).all() and (w <= np.pi).all()
+    np.testing.assert_allclose(np.cos(w), np.cos(x), atol=1e-12)
+    np.testing.assert_allclose(np.sin(w), np.sin(x), atol=1e-12)
+    assert wrap_angle(np.array(-np.pi)) == pytest.approx(np.pi)

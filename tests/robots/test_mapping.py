@@ -165,6 +165,13 @@ def test_unreachable_path_raises_with_the_time_of_the_first_unreachable_pose():
     assert info.value.time == pytest.approx(t[first])
     np.testing.assert_allclose(info.value.pose, X[first])
     assert "out of the arm's reach" in str(info.value)
+    # The whole stretch is reported (here it runs to the end), and the time only once.
+    none = ~r.reachability(X).reachable.any(axis=1)
+    assert none[first:].all()
+    assert info.value.end_time == pytest.approx(t[-1])
+    message = str(info.value)
+    assert message.startswith(f"t={t[first]:.4f}…{t[-1]:.4f} s: {200 - first + 1} pose(s)")
+    assert message.count(f"{t[first]:.4f}") == 1
 
 
 def test_a_chosen_configuration_leaving_its_reach_raises_with_the_time():

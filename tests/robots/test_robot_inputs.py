@@ -69,3 +69,25 @@ def test_unknown_model_names_the_valid_ones():
     with pytest.raises(InputError, match=r"fanuc_lrmate200ic") as e:
         robots.load("kuka_kr6")
     assert e.value.value == "kuka_kr6"
+
+
+@pytest.mark.parametrize("name", ["fanuc_lrmate200ic", "abb_irb120"])
+def test_float32_poses_are_accepted_and_solved_to_their_precision(name):
+    """A float32 pose is orthonormal only to ~1e-7; it is accepted (re-orthonormalized)
+    and its IK solutions reproduce it to float32 precision."""
+    r = robots.load(name)
+    q = np.array([0.2, 0.3, -0.4, 0.5, -0.8, 0.6])
+    X32 = r.fk(q).astype(np.float32)
+    solutions = r.ik(X32)
+    ok = np.isfinite(solutions).all(axis=1)
+    assert ok.any()
+    X_back = r.fk(solutions[ok])
+    np.testing.assert_allclose(X_back, np.broadcast_to(X32, X_back.shape), atol=2e-6)
+
+
+def test_a_float64_pose_off_by_float32_noise_is_still_refused():
+    r = robots.load("abb_irb120")
+    X = r.fk(np.zeros(6))
+    X[:3, :3] *= 1 + 1e-7  # float32-sized error in a float64 input: not rigid to 1e-9
+    with pytest.raises(InputError, match="not orthonormal"):
+        r.ik(X)
