@@ -29,13 +29,54 @@ def test_first_readme_command_runs_a_bundled_example():
     assert (ROOT / path).is_file()
 
 
+def _numbers(line: str) -> list[float]:
+    return [float(x) for x in re.findall(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?", line)]
+
+
+def _line(output: str, start: str) -> str:
+    lines = [line for line in output.splitlines() if line.startswith(start)]
+    assert lines, f"no line starting with {start!r} in:\n{output}"
+    return lines[0]
+
+
+def check_01(out):
+    """Peak speed and jerk cost equal their closed forms (1.875·d/T and 360·d²/T⁵)."""
+    speed = _numbers(_line(out, "peak speed"))
+    assert speed[0] == pytest.approx(1.875 * 0.30 / 1.2, abs=6e-4)
+    assert speed[0] == speed[-1]
+    cost = _numbers(_line(out, "jerk cost"))
+    assert cost[0] == pytest.approx(360 * 0.30**2 / 1.2**5, abs=1e-4) and cost[0] == cost[-1]
+
+
+def check_02(out):
+    """Optimized times lower the jerk, and both runs start at 0 s and end at 2 s."""
+    mjtf_cost, mjto_cost = _numbers(_line(out, "jerk cost"))[:2]
+    assert 0 < mjto_cost < mjtf_cost
+    for start in ("distance-proportional", "optimized"):
+        times = _numbers(_line(out, start).split(":", 1)[1])
+        assert times[0] == 0 and times[-1] == 2 and times == sorted(times)
+
+
+def check_03(out):
+    """Time scaling: the cost ratio is (T/T')⁵ and re-solving changes nothing."""
+    before, after, predicted = _numbers(_line(out, "cost"))[:3]
+    assert after == predicted and after < before
+    assert _numbers(_line(out, "largest difference"))[0] < 1e-12
+
+
+#: What each example must print (each example's claims checked independently).
+EXAMPLE_CHECKS = {"01_point_to_point.py": check_01, "02_via_points.py": check_02,
+                  "03_time_scaling.py": check_03}
+
+
 @pytest.mark.parametrize("script", sorted((ROOT / "examples").glob("*.py")),
                          ids=lambda p: p.name)
 def test_example_runs(script):
+    assert script.name in EXAMPLE_CHECKS, "every example needs a check of its output"
     result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                             timeout=120, cwd=ROOT)
     assert result.returncode == 0, result.stderr
-    assert result.stdout.strip()
+    EXAMPLE_CHECKS[script.name](result.stdout)
 
 
 def test_source_checkout_finds_the_robot_models(tmp_path):

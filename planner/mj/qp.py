@@ -7,7 +7,8 @@ a second, independently formulated solver: both agree to 1e-9.
 
 The solver is chosen deliberately, never by `ChooseBestSolver`: for an equality-only QP
 that picks Drake's dense EqualityConstrainedQPSolver, thousands of times too slow here
-(DESIGN.md). Clarabel (interior point) is the default; OSQP is available.
+(measured: 1.2 s at 50 via points, over 4 minutes at 200). Clarabel (interior point)
+is the default; OSQP is available.
 
 Conditioning: the program is built in normalized units (time in units of the median
 segment duration, positions in units of the via points' extent) and per-segment

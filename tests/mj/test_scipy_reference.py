@@ -1,7 +1,7 @@
 """MJTF against an implementation we did not write: scipy's quintic interpolating spline.
 
 The MJTF optimum is the C⁴ quintic spline through the via points with the given end
-velocity and acceleration (DESIGN.md, §3.2): scipy builds it from B-splines by
+velocity and acceleration (§3.2 of the seed): scipy builds it from B-splines by
 collocation, a formulation that shares nothing with our banded solve over via-point
 states.
 

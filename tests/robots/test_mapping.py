@@ -216,6 +216,41 @@ def test_singular_configuration_raises_with_the_time_and_pose():
     # Within the speed limits except where the cap starts acting: the last exactly tracked
     # sample's rate J⁻¹ẋ is reported as it is (the analytic IK needs 42× the limit here).
     assert jt.report.peak_ratio["velocity"].max() < 1.05
+    # The recorded deviations are the real ones: FK of the joints (the robot's own DH
+    # product, not the mapping's kinematics) against the target poses.
+    X_q = r.fk(jt.q)
+    expected_pos = np.linalg.norm(X_q[:, :3, 3] - jt.X_BT[:, :3, 3], axis=1)
+    expected_rot = np.linalg.norm(log_so3(jt.X_BT[:, :3, :3]
+                                          @ np.swapaxes(X_q[:, :3, :3], 1, 2)), axis=1)
+    assert expected_pos.max() > 1e-5 and expected_rot.max() > 1e-5  # a real deviation
+    np.testing.assert_allclose(jt.position_error, expected_pos, rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(jt.rotation_error, expected_rot, rtol=1e-6, atol=1e-12)
+    # Where the rates are differences of q, they are the differences (q̈ too, not zeros).
+    fd = jt.derivatives_from_differences
+    qd_fd = np.gradient(jt.q, jt.times, axis=0, edge_order=2)
+    qdd_fd = np.gradient(qd_fd, jt.times, axis=0, edge_order=2)
+    inner = fd.copy()
+    inner[:3] = inner[-3:] = False
+    assert inner.sum() > 10
+    scale = np.abs(qdd_fd[inner]).max()
+    assert scale > 1.0
+    np.testing.assert_allclose(jt.qd[inner], qd_fd[inner], atol=1e-3 * np.abs(qd_fd).max())
+    np.testing.assert_allclose(jt.qdd[inner], qdd_fd[inner], atol=0.05 * scale)
+
+
+def test_a_joint_jump_in_the_final_path_is_refused():
+    """The last check of map_trajectory: RMR steps are not checked by the IK stages, so a
+    damped RMR pass through the wrist singularity (a 0.22 rad step at t = 0.522 s) must be
+    caught there when the jump threshold is below it (start branch held fixed)."""
+    r = robot("fanuc_lrmate200ic")
+    pos, R, analytic = near_singular_trajectory()
+    jt = map_trajectory(r, pos, R, q_start=analytic[0], ik="mixed", tracking_tolerance=1e-2)
+    steps = np.abs(np.diff(jt.q, axis=0)).max(axis=1)
+    k = int(np.argmax(steps))
+    with pytest.raises(SingularityError, match="the joints jump by") as info:
+        map_trajectory(r, pos, R, q_start=analytic[0], ik="mixed", tracking_tolerance=1e-2,
+                       jump_threshold=0.5 * steps[k], branch=jt.start_branch)
+    assert info.value.time == pytest.approx(jt.times[k + 1])
 
 
 def test_mixed_ik_far_from_singularities_maps_like_the_analytic_ik():
