@@ -401,6 +401,7 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
                    limits: Limits | None = None, on_limit: str = "report",
                    singular_condition: float = OMEGA_MAX,
                    tracking_tolerance: float = TRACKING_TOLERANCE,
+                   switch: str = "condition", switch_condition: float | None = None,
                    omega_ps_max: float = OMEGA_PS_MAX, lambda_max: float = LAMBDA_MAX,
                    max_joint_speed=None,
                    jump_threshold: float = JUMP_THRESHOLD) -> JointTrajectory:
@@ -425,7 +426,11 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
             damping threshold ω_max of its RMR.
         tracking_tolerance: mixed IK: a TCP error above this (m, and rad) is a
             `SingularityError`.
-        omega_ps_max, lambda_max: mixed IK switching threshold and damping (Annexe C).
+        switch, switch_condition, omega_ps_max: mixed IK switching rule and thresholds
+            (see `planner.robots.mixed_ik.mixed_ik`: by default RMR takes over where the
+            condition number exceeds ω_max / 2; ``switch="omega_ps"`` is the seed's
+            ω_ps > 50).
+        lambda_max: mixed IK damping (Annexe C).
         max_joint_speed: mixed IK: optional cap on the RMR joint steps (rad/s), see
             `planner.robots.mixed_ik.mixed_ik`.
         jump_threshold: a joint step above this (rad) between samples is a discontinuity.
@@ -471,9 +476,12 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
         rmr = np.zeros(N, dtype=bool)
         damped = np.zeros(N, dtype=bool)
     else:
-        from planner.robots.mixed_ik import mixed_ik
+        from planner.robots.mixed_ik import SWITCH_CONDITION, mixed_ik
 
-        m = mixed_ik(robot, t, X, q_start=start, branch=branch, omega_ps_max=omega_ps_max,
+        m = mixed_ik(robot, t, X, q_start=start, branch=branch, switch=switch,
+                     switch_condition=(SWITCH_CONDITION if switch_condition is None
+                                       else switch_condition),
+                     omega_ps_max=omega_ps_max,
                      omega_max=singular_condition, lambda_max=lambda_max,
                      jump_threshold=jump_threshold, max_joint_speed=max_joint_speed)
         bad = (m.position_error > tracking_tolerance) | (m.rotation_error > tracking_tolerance)

@@ -2,21 +2,27 @@
 
 Along a pose path the analytic IK (vectorized, `planner.robots.ik`) is followed on one
 branch (the start chosen as in §5.1.3, then the nearest solution at each sample). Where the
-singularity index ω_ps = √(ω_cond/ω_mom) of the analytic solution exceeds ``omega_ps_max``
-(the seed's 50, Fig. 5.7), the path switches to Resolved Motion Rate (`planner.robots.rmr`)
+analytic solution nears a singularity — by default where the condition number ω_cond of its
+Jacobian exceeds ``switch_condition`` = ω_max / 2; with ``switch="omega_ps"`` where the
+seed's index ω_ps = √(ω_cond/ω_mom) exceeds ``omega_ps_max`` (50, Fig. 5.7) — the path
+switches to Resolved Motion Rate (`planner.robots.rmr`)
 starting from the last analytic joints, so the joints stay continuous. RMR tracks the full
 pose (T = I) with damped least squares (Annexe C): it equals the analytic solution where J
 is well conditioned — the seed's Fig. 5.8 finds mixed, analytic and iterative results
 identical — and stays bounded where the analytic one blows up (ω_cond > ω_max), at the
 price of a recorded tracking error there. The path returns to the analytic IK at the first
-sample where ω_ps ≤ ``omega_ps_max`` again and an analytic solution lies within
+sample where the measure is below its threshold again and an analytic solution lies within
 ``join_tolerance`` (rad, every joint modulo 2π) of the RMR joints — the nearest branch,
 which may differ from the one before the singularity (crossing the wrist singularity
 changes the q5 sign bit). The result reports every RMR interval.
 
-With ω_ps in the seed's units (J rows in rad/s and m/s; our σ_1 ≈ 1.8 as the seed's
-1.817), ω_ps > 50 holds in 46% (FANUC) and 58% (ABB) of uniformly random configurations:
-the threshold is conservative, so expect RMR on a sizeable share of a path.
+Why the condition number by default: with ω_ps in the seed's units (J rows in rad/s and
+m/s; our σ_1 ≈ 1.8 as the seed's 1.817), ω_ps > 50 holds in 46% (FANUC) and 58% (ABB) of
+uniformly random configurations, including well-conditioned ones (ω_cond ≈ 30), where the
+undamped RMR reproduces the analytic joints exactly at about 5× the cost. RMR changes the
+result only where damped least squares acts (ω_cond > ω_max), so the default hands over
+at half that, before the damping starts (`tools/measure_mixed_switch.py` measures both
+rules).
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner._checks import positive
 from planner.errors import InputError
 from planner.robots import _validate
 from planner.robots._tracking import Tracks, choose_start, wrap
@@ -40,6 +47,10 @@ from planner.robots.rmr import (
     task_projector,
 )
 from planner.robots.tolerances import JUMP_THRESHOLD
+
+#: Default switching threshold on the Jacobian's condition number: RMR takes over at half
+#: the damping threshold ω_max of Annexe C, before damping starts (see `mixed_ik`).
+SWITCH_CONDITION = OMEGA_MAX / 2
 
 #: An RMR sample rejoins the analytic IK when a solution is this close (rad, each joint).
 JOIN_TOLERANCE = 1e-6
@@ -65,8 +76,9 @@ class MixedIKResult:
         rotation_error: rotation angle of R_d R(q)ᵀ, (N,), rad.
         damped: RMR samples where damping was active (ω_cond > ω_max), (N,) bool.
         converged: RMR met its tolerance (True on analytic samples), (N,) bool.
-        omega_ps_max: the switching threshold used.
+        omega_ps_max: the ω_ps threshold given (used with ``switch="omega_ps"``).
         errors: e_i (Eq. 5.3) of the offline start choice, or None.
+        switch, switch_threshold: the switching rule used and its threshold.
     """
 
     times: np.ndarray
@@ -83,6 +95,8 @@ class MixedIKResult:
     converged: np.ndarray
     omega_ps_max: float
     errors: np.ndarray | None
+    switch: str = "condition"
+    switch_threshold: float = SWITCH_CONDITION
 
     @property
     def rmr_fraction(self) -> float:
@@ -93,7 +107,9 @@ class MixedIKResult:
         """A short human-readable report."""
         lines = [f"mixed IK: start branch {self.start_branch} "
                  f"({BRANCH_NAMES[self.start_branch]}), {self.times.size} samples, "
-                 f"RMR on {100 * self.rmr_fraction:.1f}% (omega_ps > {self.omega_ps_max:g})"]
+                 f"RMR on {100 * self.rmr_fraction:.1f}% ("
+                 f"{'omega_ps' if self.switch == 'omega_ps' else 'condition'} > "
+                 f"{self.switch_threshold:g})"]
         for a, b in self.intervals:
             lines.append(f"  RMR from t={a:.4f} s to t={b:.4f} s")
         if self.damped.any():
@@ -105,6 +121,7 @@ class MixedIKResult:
 
 
 def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
+             switch: str = "condition", switch_condition: float = SWITCH_CONDITION,
              omega_ps_max: float = OMEGA_PS_MAX, omega_max: float = OMEGA_MAX,
              lambda_max: float = LAMBDA_MAX, tolerance: float = RMR_TOLERANCE,
              max_iterations: int = RMR_MAX_ITERATIONS,
@@ -121,7 +138,14 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
         branch: start branch rule: ``"offline"`` (Eq. 5.3 over the analytic paths; if no
             analytic path can be followed without a jump, falls back to ``"online"``),
             ``"online"`` (nearest to q_start within limits) or a branch number 0…7.
-        omega_ps_max: RMR is used where ω_ps of the analytic solution exceeds this.
+        switch: where RMR takes over: ``"condition"`` (default) where the condition
+            number ω_cond of the analytic solution's Jacobian exceeds ``switch_condition``,
+            i.e. shortly before damped least squares would start acting (below ω_max the
+            undamped RMR of the full pose *is* the analytic solution, at about 5× the
+            cost); or ``"omega_ps"``, the seed's rule (§5.3): where ω_ps > omega_ps_max.
+        switch_condition: the ω_cond threshold of ``switch="condition"`` (default
+            ω_max / 2 = 500).
+        omega_ps_max: the ω_ps threshold of ``switch="omega_ps"`` (the seed's 50).
         omega_max, lambda_max: damped least squares of the RMR (Annexe C).
         tolerance, max_iterations: RMR convergence per sample (m and rad).
         join_tolerance: largest joint difference (rad) at which RMR hands back to the
@@ -140,10 +164,18 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
     X, _ = _validate.poses(X_BT)
     t = _validate.times(times, X.shape[0])
     start = np.zeros(6) if q_start is None else _validate.joint_vector(q_start, "q_start")
-    omega_ps_max = float(omega_ps_max)
-    if not (np.isfinite(omega_ps_max) and omega_ps_max > 0):
-        raise InputError("threshold must be positive", name="omega_ps_max",
-                         value=omega_ps_max)
+    if switch not in ("condition", "omega_ps"):
+        raise InputError("unknown switching rule", name="switch", value=switch,
+                         valid="'condition' or 'omega_ps'")
+    omega_ps_max = positive(omega_ps_max, "omega_ps_max")
+    switch_condition = positive(switch_condition, "switch_condition")
+    if switch_condition < 1:
+        raise InputError("a condition number is at least 1", name="switch_condition",
+                         value=switch_condition, valid=">= 1")
+    threshold = switch_condition if switch == "condition" else omega_ps_max
+
+    def measure(m):
+        return m.condition if switch == "condition" else m.omega_ps
     join_tolerance = float(join_tolerance)
     if not (np.isfinite(join_tolerance) and join_tolerance > 0):
         raise InputError("must be positive (rad)", name="join_tolerance",
@@ -176,7 +208,7 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
             q_an, lab, end = tracks.follow(robot, i, qi, b, stop=stop,
                                            jump_threshold=jump_threshold)
             m = singularity_measures(kin.jacobian(q_an))
-            over = np.flatnonzero(m.omega_ps[first:] > omega_ps_max) + first
+            over = np.flatnonzero(measure(m)[first:] > threshold) + first
             k = int(over[0]) if over.size else end - i
             first = 0
             q[i:i + k], labels[i:i + k] = q_an[:k], lab[:k]
@@ -206,7 +238,8 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
         while j < N:
             qj = stepper.solve(j)
             q[j], active[j] = qj, True
-            if stepper.omega_ps[j] <= omega_ps_max and stepper.converged[j]:
+            level = stepper.condition[j] if switch == "condition" else stepper.omega_ps[j]
+            if level <= threshold and stepper.converged[j]:
                 d = np.abs(wrap(tracks.Q[j] - qj)).max(axis=1)
                 d = np.where(np.isnan(d), np.inf, d)
                 c = int(np.argmin(d))
@@ -237,7 +270,7 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
                         start_branch=int(choice.branch), omega_ps=ps_all,
                         condition=cond_all, position_error=pos_err, rotation_error=rot_err,
                         damped=damped, converged=converged, omega_ps_max=omega_ps_max,
-                        errors=choice.errors)
+                        errors=choice.errors, switch=switch, switch_threshold=threshold)
     for arr in (q, active, labels, ps_all, cond_all, pos_err, rot_err, converged, damped):
         arr.setflags(write=False)
     return out

@@ -29,7 +29,7 @@ def test_switches_at_the_threshold_and_stays_continuous(name):
     r = robot(name)
     t, q = wrist_path(0.01)
     X = r.fk(q)
-    m = mixed_ik(r, t, X, q_start=q[0])
+    m = mixed_ik(r, t, X, q_start=q[0], switch="omega_ps")
     assert len(m.intervals) == 1 and 0.05 < m.rmr_fraction < 0.9
     # RMR starts exactly where the analytic solution's ω_ps first exceeds the threshold.
     ps_an = singularity_measures(r.jacobian(q)).omega_ps
@@ -91,8 +91,8 @@ def test_lower_threshold_means_more_rmr():
     r = robot("abb_irb120")
     t, q = wrist_path(0.05, n=801)
     X = r.fk(q)
-    a = mixed_ik(r, t, X, q_start=q[0], omega_ps_max=50)
-    b = mixed_ik(r, t, X, q_start=q[0], omega_ps_max=25)
+    a = mixed_ik(r, t, X, q_start=q[0], switch="omega_ps", omega_ps_max=50)
+    b = mixed_ik(r, t, X, q_start=q[0], switch="omega_ps", omega_ps_max=25)
     assert b.rmr_fraction > a.rmr_fraction
     np.testing.assert_allclose(a.q, b.q, atol=1e-8)
 
@@ -109,3 +109,42 @@ def test_unreachable_pose_and_bad_arguments():
         mixed_ik(r, t, r.fk(q), omega_ps_max=0)
     with pytest.raises(InputError, match="branch"):
         mixed_ik(r, t, r.fk(q), branch="closest")
+
+
+@pytest.mark.parametrize("name", ["abb_irb120", "fanuc_lrmate200ic"])
+def test_default_switch_is_on_the_condition_number_before_damping(name):
+    """By default RMR takes over where ω_cond of the analytic solution first exceeds ω_max/2
+    and hands back where it is below again; a well-conditioned stretch stays analytic even
+    where the seed's ω_ps rule would switch."""
+    from planner.robots.dls import OMEGA_MAX
+    from planner.robots.mixed_ik import SWITCH_CONDITION
+
+    assert SWITCH_CONDITION == OMEGA_MAX / 2
+    r = robot(name)
+    t, q = wrist_path(1e-3)
+    X = r.fk(q)
+    m = mixed_ik(r, t, X, q_start=q[0])
+    cond = singularity_measures(r.jacobian(q)).condition
+    assert cond.max() > SWITCH_CONDITION  # the path does need the switch
+    assert m.switch == "condition" and len(m.intervals) == 1
+    first = int(np.argmax(m.rmr_active))
+    last = len(t) - 1 - int(np.argmax(m.rmr_active[::-1]))
+    assert cond[first] > SWITCH_CONDITION >= cond[first - 1]
+    assert (cond[~m.rmr_active] <= SWITCH_CONDITION * (1 + 1e-9)).all()
+    assert m.condition[last + 1] <= SWITCH_CONDITION
+    seed_rule = mixed_ik(r, t, X, q_start=q[0], switch="omega_ps")
+    assert m.rmr_fraction < seed_rule.rmr_fraction
+    np.testing.assert_allclose(m.q, seed_rule.q, atol=1e-8)  # same joints, less RMR
+    assert "condition > 500" in m.summary()
+
+
+def test_switch_arguments_are_checked():
+    r = robot("abb_irb120")
+    t, q = wrist_path(0.05, n=11)
+    X = r.fk(q)
+    with pytest.raises(InputError, match="^switch: unknown switching rule"):
+        mixed_ik(r, t, X, switch="sometimes")
+    with pytest.raises(InputError, match="^switch_condition: a condition number is at least 1"):
+        mixed_ik(r, t, X, switch_condition=0.5)
+    with pytest.raises(InputError, match="^switch_condition: must be positive"):
+        mixed_ik(r, t, X, switch_condition=float("nan"))
