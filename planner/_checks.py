@@ -69,3 +69,31 @@ def positive(value, name: str, unit: str = "") -> float:
                          valid=f"> 0{' ' + unit if unit else ''}")
     return value
 
+
+
+def increasing(arr: np.ndarray, name: str, unit: str = "s") -> None:
+    """Raises an `InputError` at the first entry of a 1-D ``arr`` that does not exceed the
+    one before it (times must increase strictly)."""
+    steps = np.diff(arr)
+    if (steps <= 0).any():
+        i = int(np.argmax(steps <= 0)) + 1
+        raise InputError("must increase strictly", name=name, index=i, value=arr[i],
+                         valid=f"> {arr[i - 1]:.9g}{' ' + unit if unit else ''} "
+                               f"({name}[{i - 1}])")
+
+
+def positive_array(value, name: str, shape, unit: str = "") -> np.ndarray:
+    """A float array broadcast to ``shape``, every entry positive and finite."""
+    arr = float_array(value, name)
+    try:
+        arr = np.broadcast_to(arr, shape).copy()
+    except ValueError:
+        raise InputError(f"must be a number or an array of shape {tuple(shape)}", name=name,
+                         value=arr.shape) from None
+    bad = ~np.isfinite(arr) | (arr <= 0)
+    if bad.any():
+        index = np.unravel_index(int(np.argmax(bad)), arr.shape)
+        index = index[0] if len(index) == 1 else tuple(int(i) for i in index)
+        raise InputError("must be positive and finite", name=name, index=index,
+                         value=arr[index], valid=f"> 0{' ' + unit if unit else ''}")
+    return arr

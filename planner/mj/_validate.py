@@ -44,11 +44,7 @@ def times_array(times, count: int, name: str = "times") -> np.ndarray:
         raise InputError("must have one time per via point", name=name, value=arr.size,
                          valid=f"{count} times")
     finite(arr, name)
-    steps = np.diff(arr)
-    if np.any(steps <= 0):
-        i = int(np.argmax(steps <= 0)) + 1
-        raise InputError("must increase strictly", name=name, index=i, value=arr[i],
-                         valid=f"> {arr[i - 1]:.9g} (times[{i - 1}])")
+    _checks.increasing(arr, name)
     return arr
 
 

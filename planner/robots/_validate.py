@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner._checks import finite
+from planner._checks import finite, increasing
 from planner._checks import float_array as as_float_array
 from planner.errors import InputError
 from planner.robots.tolerances import RIGID_TOL
@@ -82,10 +82,5 @@ def times(t, count: int, name: str = "times") -> np.ndarray:
         raise InputError("must be a 1-D array with one time per pose", name=name,
                          value=arr.shape, valid=f"shape ({count},)")
     finite(arr, name)
-    if arr.size >= 2:
-        steps = np.diff(arr)
-        if (steps <= 0).any():
-            i = int(np.argmax(steps <= 0)) + 1
-            raise InputError("must be strictly increasing", name=name, index=i,
-                             value=arr[i], valid=f"> {arr[i - 1]:.9g} s")
+    increasing(arr, name)
     return arr

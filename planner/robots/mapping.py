@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner._checks import positive
+from planner._checks import positive, positive_array
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
 from planner.robots import _validate
 from planner.robots._tracking import Tracks, choose_start
@@ -160,13 +160,7 @@ def _check_robot(robot) -> None:
 
 
 def _positive(value, name: str, unit: str) -> np.ndarray:
-    try:
-        arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
-    except (TypeError, ValueError):
-        raise InputError(f"must be a number or 6 numbers ({unit})", name=name,
-                         value=repr(value)[:60]) from None
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise InputError(f"limits must be finite and > 0 ({unit})", name=name, value=arr)
+    arr = positive_array(value, name, (6,), unit)
     arr.setflags(write=False)
     return arr
 

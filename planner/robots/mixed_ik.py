@@ -176,10 +176,7 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
 
     def measure(m):
         return m.condition if switch == "condition" else m.omega_ps
-    join_tolerance = float(join_tolerance)
-    if not (np.isfinite(join_tolerance) and join_tolerance > 0):
-        raise InputError("must be positive (rad)", name="join_tolerance",
-                         value=join_tolerance)
+    join_tolerance = positive(join_tolerance, "join_tolerance", "rad")
     result = reachable_everywhere(robot, t, X, start)
     tracks = Tracks.build(X, result.q)
     choice = choose_start(robot, t, tracks, start, branch, jump_threshold=jump_threshold)

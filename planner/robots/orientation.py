@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner._checks import finite, increasing, positive
 from planner.errors import InputError
 from planner.robots.tolerances import RIGID_TOL
 
@@ -363,13 +364,8 @@ class KeyOrientations:
             raise InputError("need one time per key orientation, at least two",
                              name="times", value=t.shape,
                              valid=f"shape ({R.shape[0]},), n >= 2")
-        if not np.isfinite(t).all():
-            raise InputError("must be finite", name="times")
-        steps = np.diff(t)
-        if (steps <= 0).any():
-            i = int(np.argmax(steps <= 0)) + 1
-            raise InputError("must be strictly increasing", name="times", index=i,
-                             value=t[i], valid=f"> {t[i - 1]:.9g} s")
+        finite(t, "times")
+        increasing(t, "times")
         if self.interpolation not in INTERPOLATIONS:
             raise InputError("unknown interpolation", name="interpolation",
                              value=self.interpolation, valid=", ".join(INTERPOLATIONS))
@@ -476,10 +472,7 @@ class FunctionOrientation:
         if not callable(self.func):
             raise InputError("must be callable: t (N,) -> rotations", name="func",
                              value=repr(self.func)[:80])
-        step = float(self.step)
-        if not (np.isfinite(step) and step > 0):
-            raise InputError("finite-difference step must be positive", name="step",
-                             value=step, valid="> 0 s")
+        positive(self.step, "step", "s")
 
     def _R(self, t: np.ndarray) -> np.ndarray:
         R, _ = rotation_matrices(self.func(t), "func(t)")

@@ -62,6 +62,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner._checks import positive, positive_array
 from planner.errors import InputError
 from planner.robots import _validate
 from planner.robots.dls import LAMBDA_MAX, OMEGA_MAX, _check_params
@@ -186,10 +187,7 @@ class SingularityAvoidance:
 
     def __post_init__(self):
         object.__setattr__(self, "gain", _gain(self.gain, "gain"))
-        value = float(self.omega_ps_max)
-        if not (np.isfinite(value) and value > 0):
-            raise InputError("threshold must be positive", name="omega_ps_max", value=value)
-        object.__setattr__(self, "omega_ps_max", value)
+        object.__setattr__(self, "omega_ps_max", positive(self.omega_ps_max, "omega_ps_max"))
 
     def start(self, q0: np.ndarray):
         state = {"q_TS": np.array(q0, dtype=float)}
@@ -314,20 +312,13 @@ class Stepper:
 
     def __post_init__(self):
         self.omega_max, self.lambda_max = _check_params(self.omega_max, self.lambda_max)
-        tol = float(self.tolerance)
-        if not (np.isfinite(tol) and tol > 0):
-            raise InputError("convergence tolerance must be positive", name="tolerance",
-                             value=tol, valid="> 0 (m and rad)")
-        self.tolerance = tol
+        self.tolerance = positive(self.tolerance, "tolerance", "m and rad")
         if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
             raise InputError("must be a positive integer", name="max_iterations",
                              value=self.max_iterations)
         if self.max_joint_speed is not None:
-            v = np.broadcast_to(np.asarray(self.max_joint_speed, dtype=float), (6,)).copy()
-            if not np.isfinite(v).all() or (v <= 0).any():
-                raise InputError("joint speed caps must be positive (rad/s)",
-                                 name="max_joint_speed", value=v)
-            self.max_joint_speed = v
+            self.max_joint_speed = positive_array(self.max_joint_speed, "max_joint_speed",
+                                                  (6,), "rad/s")
         N = self.times.size
         self.q = np.full((N, 6), np.nan)
         self.position_error = np.full(N, np.nan)

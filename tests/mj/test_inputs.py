@@ -38,7 +38,7 @@ CASES = [
     ("times-inf", lambda: mjtf(with_nan(T, 3, np.inf), P), "times", 3,
      r"times\[3\].*inf"),
     ("times-repeated", lambda: mjtf([0, 1, 1, 3], P), "times", 2,
-     r"times\[2\]: must increase strictly \(got 1\); valid: > 1 \(times\[1\]\)"),
+     r"times\[2\]: must increase strictly \(got 1\); valid: > 1 s \(times\[1\]\)"),
     ("times-decreasing", lambda: mjtf([0, 2, 1, 3], P), "times", 2,
      r"times\[2\]: must increase strictly \(got 1\); valid: > 2"),
     ("one-point-mjtf", lambda: mjtf([0.0], [[1.0, 2.0]]), "points", None,

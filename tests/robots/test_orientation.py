@@ -198,7 +198,7 @@ def test_malformed_orientations_are_named():
         rotation_matrices(np.diag([1.0, 1.0, -1.0]))
     with pytest.raises(InputError, match="unit norm"):
         rotation_matrices([1.0, 0.1, 0.0, 0.0])
-    with pytest.raises(InputError, match="strictly increasing"):
+    with pytest.raises(InputError, match="must increase strictly"):
         KeyOrientations([0.0, 1.0, 1.0], KEYS[:3])
     with pytest.raises(InputError, match="one time per key"):
         KeyOrientations([0.0, 1.0], KEYS[:3])

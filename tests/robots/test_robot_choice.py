@@ -133,7 +133,7 @@ def test_raise_policy_and_unreachable_path():
 def test_malformed_path_inputs():
     r = robot("abb_irb120")
     X = r.fk(np.zeros((3, 6)))
-    with pytest.raises(InputError, match="strictly increasing"):
+    with pytest.raises(InputError, match="must increase strictly"):
         choose_online(r, [0.0, 1.0, 1.0], X)
     with pytest.raises(InputError, match="times"):
         choose_online(r, [0.0, 1.0], X)
