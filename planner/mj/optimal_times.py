@@ -91,6 +91,11 @@ class MjtoInfo:
             solution (0 at an exact optimum; ``inf`` if the model is indefinite there).
         starts: names of the starting guesses run (see `mjto`'s ``starts``).
         start_costs: J* reached from each of them, unit²/s⁵.
+        problem: the validated problem, in the caller's units (what `nlp` builds).
+        scale: the solve itself works on positions relative to the first via point in
+            units of their extent ``scale`` (unit): J* there is the caller's / scale², so
+            1e300 or 1e-300 neither overflows nor underflows; ``program`` (SNOPT/IPOPT)
+            is in those units.
     """
 
     method: str
@@ -110,6 +115,7 @@ class MjtoInfo:
     starts: tuple = ()
     start_costs: np.ndarray = field(default=None, repr=False)
     problem: object = field(default=None, repr=False)
+    scale: float = 1.0
 
     def nlp(self) -> MjtoProgram:
         """The via-time NLP of this solve as a `MathematicalProgram` (`MjtoProgram`),
@@ -454,8 +460,15 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
     if starts not in STARTS:
         raise InputError("unknown global strategy", name="starts", value=starts,
                          valid=", ".join(repr(x) for x in STARTS))
-    problem = _Problem(pts, _validate.boundary(start, d, "start"),
-                       _validate.boundary(end, d, "end"), duration, h_min)
+    start_state = _validate.boundary(start, d, "start")
+    end_state = _validate.boundary(end, d, "end")
+    # The optimal times do not depend on the positions' unit: solve in units of the
+    # points' extent (J* scales by its square), so that 1e300 or 1e-300 neither overflows
+    # nor underflows, and report costs in the caller's units.
+    scale = float(np.max(np.abs(pts - pts[0]))) or 1.0
+    problem = _Problem((pts - pts[0]) / scale, tuple(x / scale for x in start_state),
+                       tuple(x / scale for x in end_state), duration, h_min)
+    square = scale * scale
     given = None
     if times is not None:
         t0 = _validate.times_array(times, n, "times")
@@ -499,9 +512,10 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
                          and guesses[j][2] < best_cost * (1 - 1e-12)][:1]
         best = min(outcomes, key=lambda i: outcomes[i][1])
         out, cost, used = outcomes[best]
-        z = solve_states(out.h, pts, problem.start, problem.end)
-        y = normalized_states(out.h, z)
-        seg_cost, grad = segment_cost_terms(out.h, y, 1)
+        z = solve_states(out.h, pts, start_state, end_state)
+        y = normalized_states(out.h, solve_states(out.h, problem.points, problem.start,
+                                                  problem.end))
+        seg_cost, grad = segment_cost_terms(out.h, y, 1)  # in units of the extent
         spread = _gradient_spread(grad, out.h, h_min)
         if m == 1 or cost <= 0.0:
             predicted, certified = 0.0, True
@@ -522,12 +536,13 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
         warnings.warn(f"MJTO ({used}) {status}", MjtoStallWarning, stacklevel=2)
     info = MjtoInfo(
         method=used, status=status, success=success, iterations=out.iterations,
-        cost_history=np.asarray(out.history, dtype=float),
-        initial_cost=guesses[run[0]][2], cost=float(seg_cost.sum()), durations=out.h,
-        gradient=grad, gradient_spread=spread, solve_time=elapsed,
-        program=out.program, result=out.result, predicted_decrease=predicted,
-        starts=tuple(guesses[i][0] for i in outcomes),
-        start_costs=np.array([outcomes[i][1] for i in outcomes]), problem=problem,
+        cost_history=np.asarray(out.history, dtype=float) * square,
+        initial_cost=guesses[run[0]][2] * square, cost=float(seg_cost.sum()) * square,
+        durations=out.h, gradient=grad * square, gradient_spread=spread,
+        solve_time=elapsed, program=out.program, result=out.result,
+        predicted_decrease=predicted, starts=tuple(guesses[i][0] for i in outcomes),
+        start_costs=np.array([outcomes[i][1] for i in outcomes]) * square,
+        problem=_Problem(pts, start_state, end_state, duration, h_min), scale=scale,
     )
     breaks = np.concatenate([[0.0], np.cumsum(out.h)])
     breaks[-1] = duration

@@ -7,7 +7,8 @@ a second, independently formulated solver: both agree to 1e-9.
 
 The solver is chosen deliberately, never by `ChooseBestSolver`: for an equality-only QP
 that picks Drake's dense EqualityConstrainedQPSolver, thousands of times too slow here
-(DESIGN.md). Clarabel (interior point) is the default; OSQP is available.
+(measured: 1.2 s at 50 via points, over 4 minutes at 200). Clarabel (interior point)
+is the default; OSQP is available.
 
 Conditioning: the program is built in normalized units (time in units of the median
 segment duration, positions in units of the via points' extent) and per-segment
@@ -199,7 +200,13 @@ def _sample_times(t: np.ndarray, sample_times) -> np.ndarray:
         frac = np.arange(k) / k
         samples = (t[:-1, None] + np.diff(t)[:, None] * frac[None, :]).ravel()
         return np.append(samples, t[-1])
-    samples = np.atleast_1d(np.asarray(sample_times, dtype=float))
+    samples = np.atleast_1d(_validate.float_array(sample_times, "sample_times"))
+    if samples.ndim != 1 or samples.size == 0:
+        # No sample time would mean no bound at all: the bound would be ignored silently.
+        raise InputError("bounds need at least one sample time", name="sample_times",
+                         value=samples.shape,
+                         valid="a non-empty 1-D array of times (s), or None for 8 per "
+                               "segment plus the via times")
     _validate.finite(samples, "sample_times")
     outside = (samples < t[0]) | (samples > t[-1])
     if outside.any():

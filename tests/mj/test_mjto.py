@@ -405,7 +405,7 @@ def test_scaled_mjto_is_the_mjto_of_the_scaled_duration(rng):
 # ------------------------------------------------------- what success means
 def clustered_planted(rng, n, gap=3e-3):
     """Planted rest-to-rest via points whose times cluster: every 10th gap is `gap` of
-    the mean (the gradient has no correct digits there; DESIGN: every method stalls
+    the mean (the gradient has no correct digits there; measured: every method stalls
     about 1e-5 above the optimum)."""
     x0, xf = rng.normal(size=(2, 3))
     motion = point_to_point(x0, xf, 2.0)

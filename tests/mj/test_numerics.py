@@ -3,8 +3,6 @@ coordinates with small steps, one axis against six, extreme time scales."""
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -64,17 +62,13 @@ def test_ratios_where_the_guarantee_fails_are_refused(rng, exact):
 
 
 # --------------------------------------------------------- many via points
-def test_ten_thousand_via_points_fast_and_equal_to_scipy(rng):
+def test_ten_thousand_via_points_equal_to_scipy(rng):
+    """At n = 10,000 the banded solve still equals scipy (its speed is measured by
+    tools/bench_mj.py, not asserted here)."""
     n = 10_000
     times = np.concatenate([[0.0], np.cumsum(rng.uniform(0.01, 0.03, size=n - 1))])
     points = np.cumsum(0.01 * rng.normal(size=(n, 3)), axis=0)
-    mjtf(times[:50], points[:50])  # warm up
-    began = time.perf_counter()
     traj = mjtf(times, points)
-    elapsed = time.perf_counter() - began
-    # DESIGN.md: scipy does it in ~4.5 ms; measured here ~8 ms. Generous bound: O(n), not
-    # a dense or Python-loop solve.
-    assert elapsed < 0.5
     ref = make_interp_spline(times, points, k=5, bc_type=REST_3D)
     pick = rng.choice(n - 1, size=500, replace=False)
     t = times[pick] + rng.uniform(0, 1, size=500) * np.diff(times)[pick]
