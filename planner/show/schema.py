@@ -32,7 +32,7 @@ BRANCH_RULES = ("offline", "online")
 TRANSITION_MODES = ("approximated", "optimized")
 ORIENTATION_MODES = ("fixed", "keys")
 FORMATS = ("tp", "rapid", "xml", "joints")
-MJTO_METHODS = ("snopt", "ipopt", "newton")
+MJTO_METHODS = ("banded", "snopt", "ipopt", "newton")
 #: Names a `cell.contact_allowed` pair may use besides the boxes' names.
 CONTACT_BODIES = ("tool", "sheet", "robot")
 #: A name (library, box, program, label-free identifier).
@@ -368,7 +368,7 @@ class Variability:
 class Solve:
     """Solver options."""
 
-    mjto: str = setting("newton", doc="the MJTO solver (method 'mjto'; see "
+    mjto: str = setting("banded", doc="the MJTO solver (method 'mjto'; see "
                         "planner.mj.mjto)", choices=MJTO_METHODS)
 
 
