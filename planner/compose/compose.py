@@ -53,6 +53,7 @@ from planner.mj import mjtf, mjto, point_to_point
 from planner.mj._validate import boundary
 from planner.mj.fixed_times import trajectory_from_states
 from planner.mj.trajectory import Trajectory
+from planner.primitives.primitive import FRAME_WRITING
 
 METHODS = ("assembly", "approximated", "optimized", "mjto")
 
@@ -69,6 +70,16 @@ SINGLE_THREAD_ABOVE = 8
 OPTIMIZE_MAX_ITERATIONS = 100
 VBAR_FLOOR = 0.05
 
+#: Shortest transition a controller can follow, seconds (with 10 ms interpolation): no
+#: transition lasts less than max(MIN_TRANSITION, the neighbours' shorter mean segment).
+MIN_TRANSITION = 0.01
+
+#: An exit and the next entry closer than this (m) are one via point: a *join*.
+JOIN_TOLERANCE = 1e-5
+
+#: Pen lift of letters when neither the transition nor its neighbours give one, metres.
+DEFAULT_LIFT = 0.005
+
 
 @dataclass(frozen=True)
 class TransitionInfo:
@@ -83,6 +94,11 @@ class TransitionInfo:
         mean_speed: s̄, the mean speed over the same halves, m/s.
         jv: J_V of Eq. 4.2 on the composed transition segment, seconds.
         distance: |x_entry − x_exit|, metres.
+        shape: ``"join"`` (exit and entry merged into one via point, no segment),
+            ``"segment"`` (one segment) or ``"lift"`` (pen up, across, down: three
+            segments through two raised via points).
+        lift: the pen lift of a ``"lift"``, metres (0 otherwise).
+        minimum: the shortest duration allowed, seconds.
     """
 
     item: int
@@ -93,6 +109,9 @@ class TransitionInfo:
     mean_speed: float
     jv: float
     distance: float
+    shape: str = "segment"
+    lift: float = 0.0
+    minimum: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,13 +185,20 @@ class _Placed:
     contact: np.ndarray     # (n-1,) bool
     start: tuple            # (v, a) in W
     end: tuple
+    lettered: bool = False  # writing plane with contact flags: a letter
+    lift: float = 0.0       # its highest raised via point above the sheet, m in W
+    normal: np.ndarray = None  # the sheet's normal (writing-plane +z) in W
     trajectory: Trajectory = None  # the primitive's own placed trajectory
 
 
-def _place(item: Item, index: int, rng, variability: Variability | None) -> _Placed:
+def _place(item: Item) -> _Placed:
+    """The item's via points, durations and contact in W. A letter (writing plane, with
+    contact flags) is its strokes and lifts only: its entry and exit place it (they set
+    the spacing), and the transitions carry the pen between strokes."""
     prim, pl = item.primitive, item.placement
     pts = np.asarray(prim.points)
     h = np.diff(prim.times)
+    lettered = prim.frame == FRAME_WRITING and prim.contact is not None
     contact = (np.zeros(h.size, bool) if prim.contact is None
                else np.asarray(prim.contact, bool))
     length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
@@ -183,29 +209,37 @@ def _place(item: Item, index: int, rng, variability: Variability | None) -> _Pla
         dist = float(np.linalg.norm(b - a))
         return dist / speed if speed > 0 else float(np.mean(h))
 
-    if np.linalg.norm(prim.entry - pts[0]) > 1e-9 * scale_pts:
+    if not lettered and np.linalg.norm(prim.entry - pts[0]) > 1e-9 * scale_pts:
         h = np.concatenate([[connector(prim.entry, pts[0])], h])
         pts = np.vstack([prim.entry, pts])
         contact = np.concatenate([[False], contact])
-    if np.linalg.norm(prim.exit - pts[-1]) > 1e-9 * scale_pts:
+    if not lettered and np.linalg.norm(prim.exit - pts[-1]) > 1e-9 * scale_pts:
         h = np.concatenate([h, [connector(pts[-1], prim.exit)]])
         pts = np.vstack([pts, prim.exit])
         contact = np.concatenate([contact, [False]])
     placed = pl.points(prim, pts)
     h = h * pl.time_scale
-    if variability is not None:
-        if variability.points > 0:
-            direction = rng.standard_normal(placed.shape)
-            direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-            radius = variability.points * rng.uniform(size=(placed.shape[0], 1)) ** (1 / 3)
-            placed = placed + radius * direction
-        if variability.times > 0:
-            total = h.sum()
-            h = h * (1.0 + rng.uniform(-variability.times, variability.times, h.size))
-            h *= total / h.sum()
     start = (pl.vectors(prim.start[0], 1), pl.vectors(prim.start[1], 2))
     end = (pl.vectors(prim.end[0], 1), pl.vectors(prim.end[1], 2))
-    return _Placed(placed, h, contact, start, end)
+    lift = (max(float(np.max(pts[:, 2] - prim.anchor[2])), 0.0) * pl.scale
+            if lettered else 0.0)
+    return _Placed(placed, h, contact, start, end, lettered, lift, pl.rotation[:, 2].copy())
+
+
+def _vary(p: _Placed, rng, variability: Variability | None) -> None:
+    """Person-like variation of the via points and durations (`Variability`), in place."""
+    if variability is None:
+        return
+    if variability.points > 0:
+        direction = rng.standard_normal(p.points.shape)
+        direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+        radius = variability.points * rng.uniform(size=(p.points.shape[0], 1)) ** (1 / 3)
+        p.points = p.points + radius * direction
+    if variability.times > 0:
+        total = p.durations.sum()
+        h = p.durations * (1.0 + rng.uniform(-variability.times, variability.times,
+                                             p.durations.size))
+        p.durations = h * (total / h.sum())
 
 
 def _own_trajectory(p: _Placed) -> Trajectory:
@@ -282,7 +316,16 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
                          value=type(variability).__name__)
     began = time.perf_counter()
     rng = np.random.default_rng(seed)
-    placed = [_place(it, i, rng, variability) for i, it in enumerate(items)]
+    placed = [_place(it) for it in items]
+    count = len(items)
+    # Joins: an exit and the next entry that (nearly) coincide become one via point.
+    gaps = [float(np.linalg.norm(placed[k].points[0] - placed[k - 1].points[-1]))
+            for k in range(1, count)]
+    join = np.array([g <= JOIN_TOLERANCE for g in gaps], dtype=bool)
+    for p in placed:
+        _vary(p, rng, variability)
+    for k in np.flatnonzero(join) + 1:
+        placed[k].points[0] = placed[k - 1].points[-1]
     show_start = placed[0].start if start is None else boundary(start, 3, "start")
     show_end = placed[-1].end if end is None else boundary(end, 3, "end")
     if method == "assembly":
@@ -294,11 +337,10 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
                 raise InputError("'assembly' keeps the primitives' own end conditions; "
                                  "this one differs from the primitive's", name=name,
                                  value=given)
-    count = len(items)
     for p in placed:
         p.trajectory = _own_trajectory(p)
-    # Transition modes.
-    modes, alphas, contacts = [], [], []
+    # Transition modes, contact and pen lifts.
+    modes, alphas, contacts, lifts = [], [], [], []
     for k in range(1, count):
         tr = items[k].transition or Transition(
             mode="optimized" if method in ("optimized", "mjto") else "approximated")
@@ -307,10 +349,23 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
             mode = "approximated"
         modes.append(mode)
         alphas.append(tr.alpha)
-        contacts.append(bool(placed[k - 1].contact[-1] and placed[k].contact[0])
-                        if tr.contact is None else bool(tr.contact))
-    # Eq. 4.1 and 4.3 from the primitives' own trajectories.
-    vbar, sbar, approx, dist = [], [], [], []
+        p1, p2 = placed[k - 1], placed[k]
+        lettered = p1.lettered and p2.lettered
+        if tr.contact is not None:
+            touch = bool(tr.contact)
+        elif lettered and not join[k - 1]:
+            touch = False  # a gap between letters: no stroke there
+        else:
+            touch = bool(p1.contact[-1] and p2.contact[0])
+        contacts.append(touch)
+        if lettered and not touch and not join[k - 1]:
+            height = tr.lift if tr.lift is not None else max(p1.lift, p2.lift)
+            lifts.append(height if height > 0 else DEFAULT_LIFT)
+        else:
+            lifts.append(0.0)
+    lifts = np.array(lifts)
+    # Eq. 4.1 and 4.3 from the primitives' own trajectories; the minimum durations.
+    vbar, sbar, approx, dist, minimum, lift_h = [], [], [], [], [], []
     halves = [_halves(p.trajectory) for p in placed] if count > 1 else []
     for k in range(1, count):
         p1, p2 = placed[k - 1], placed[k]
@@ -326,70 +381,115 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
         ends = 0.5 * float(np.linalg.norm(p1.trajectory.info.velocities[-1]
                                           + p2.trajectory.info.velocities[0]))
         speed = ends if ends >= APPROX_SPEED_FLOOR * s else s
-        floor = min(float(np.mean(p1.durations)), float(np.mean(p2.durations)))
+        floor = max(MIN_TRANSITION,
+                    min(float(np.mean(p1.durations)), float(np.mean(p2.durations))))
+        minimum.append(floor)
         approx.append(max(gap / speed, floor) if speed > 0 else floor)
-    tau = np.array([items[k].transition.duration if modes[k - 1] == "fixed" else
-                    approx[k - 1] for k in range(1, count)], dtype=float)
+        # Pen up and down of a lift: the lift height at the mean speed, >= MIN_TRANSITION.
+        lift_h.append(max(MIN_TRANSITION, lifts[k - 1] / s) if lifts[k - 1] > 0 and s > 0
+                      else MIN_TRANSITION)
+    tau = np.zeros(count - 1)
+    for k in range(1, count):
+        j = k - 1
+        if join[j]:
+            continue
+        if modes[j] != "fixed":
+            tau[j] = approx[j]
+            continue
+        total = items[k].transition.duration
+        need = minimum[j] + (2 * MIN_TRANSITION if lifts[j] > 0 else 0.0)
+        if total < need:
+            what = "a pen lift (up, across, down)" if lifts[j] > 0 else "a transition"
+            raise InputError(
+                f"fixed transition into item {k} ({items[k].label or 'unlabelled'!r}) "
+                f"is shorter than {what} may last", name="items", index=k,
+                value=total, valid=f">= {need:.6g} s")
+        if lifts[j] > 0:
+            lift_h[j] = min(lift_h[j], 0.5 * (total - minimum[j]))
+            tau[j] = total - 2 * lift_h[j]
+        else:
+            tau[j] = total
     vbar = np.array(vbar).reshape(-1, 3)
     sbar = np.array(sbar)
+    minimum = np.array(minimum)
     # Normalizer of J_V: |v̄|, at least s̄/20, at least the transition's own mean speed
     # at its Eq. 4.3 duration. Zero only when nothing moves around the transition (two
     # holds at one point): J_V is then undefined, and the transition keeps Eq. 4.3.
     norm = np.maximum.reduce([np.linalg.norm(vbar, axis=1) if count > 1 else np.zeros(0),
-                              VBAR_FLOOR * sbar, np.array(dist) / np.array(approx)])
+                              VBAR_FLOOR * sbar, np.array(dist) / np.array(approx)
+                              if count > 1 else np.zeros(0)])
     still = norm <= 0
     for k in np.flatnonzero(still):
         if modes[k] == "optimized":
             modes[k] = "approximated"
     norm2 = np.where(still, 1.0, norm) ** 2
     alphas = np.array(alphas)
-    # Global via points.
-    points = np.vstack([p.points for p in placed])
-    via_item = np.concatenate([np.full(p.points.shape[0], i) for i, p in enumerate(placed)])
-    seg_kind, seg_contact, h_parts, tseg = [], [], [], []
-    offset = 0
+    # Global via points: items' own, less the first of an item joined to the previous
+    # one, plus the raised points of pen lifts.
+    pts_parts, item_parts, seg_kind, seg_contact, h_parts = [], [], [], [], []
+    tseg = np.full(count - 1, -1, dtype=int)
+    first, last = [], []
+    n_points = 0
     for i, p in enumerate(placed):
+        own, h_own, c_own = p.points, p.durations, list(p.contact)
         if i > 0:
-            seg_kind.append(["transition"])
-            seg_contact.append([contacts[i - 1]])
-            h_parts.append(None)
-            tseg.append(offset - 1)
-        m = p.durations.size
-        seg_kind.append(["primitive"] * m)
-        seg_contact.append(list(p.contact))
-        h_parts.append(p.durations)
-        offset += p.points.shape[0]
-    tseg = np.array(tseg, dtype=int)
-    segment_kind = np.array(sum(seg_kind, []))
-    contact = np.array(sum(seg_contact, []), dtype=bool)
-
-    def durations(t):
-        h = np.empty(points.shape[0] - 1)
-        it = iter(t)
-        pos = 0
-        for part in h_parts:
-            if part is None:
-                h[pos] = next(it)
-                pos += 1
+            j = i - 1
+            if join[j]:
+                own = own[1:]
             else:
-                h[pos:pos + part.size] = part
-                pos += part.size
-        return h
+                if lifts[j] > 0:
+                    up = lifts[j] * p.normal
+                    pts_parts.append(np.vstack([placed[j].points[-1] + up, own[0] + up]))
+                    item_parts.append(np.full(2, i))
+                    h_parts += [np.array([lift_h[j]]), j, np.array([lift_h[j]])]
+                    seg_kind += ["transition"] * 3
+                    seg_contact += [False] * 3
+                    tseg[j] = n_points
+                    n_points += 2
+                else:
+                    h_parts.append(j)
+                    seg_kind.append("transition")
+                    seg_contact.append(contacts[j])
+                    tseg[j] = n_points - 1
+        first.append(n_points - 1 if i > 0 and join[i - 1] else n_points)
+        pts_parts.append(own)
+        item_parts.append(np.full(own.shape[0], i))
+        h_parts.append(h_own)
+        seg_kind += ["primitive"] * h_own.size
+        seg_contact += c_own
+        n_points += own.shape[0]
+        last.append(n_points - 1)
+    points = np.vstack(pts_parts)
+    via_item = np.concatenate(item_parts)
+    segment_kind = np.array(seg_kind)
+    contact = np.array(seg_contact, dtype=bool)
+    active = np.flatnonzero(~join)  # transitions with a segment of duration τ
+
+    def durations(t_active):
+        """Segment durations (n−1,) from the active transitions' durations."""
+        full = np.zeros(count - 1)
+        full[active] = t_active
+        return np.concatenate([np.array([full[part]]) if isinstance(part, int | np.integer)
+                               else part for part in h_parts])
 
     info: dict = {}
-    free = np.array([m == "optimized" for m in modes], dtype=bool)
+    tau_a = tau[active]
+    free = np.array([modes[j] == "optimized" for j in active], dtype=bool)
+    seg_a, vbar_a, norm2_a, alphas_a = tseg[active], vbar[active], norm2[active], \
+        alphas[active]
     if method in ("optimized", "mjto") and free.any():
         # One BLAS thread: the dense calls are small, and threads only add contention
         # (below a few transitions the limit costs more than it saves).
         limit = (threadpool_limits(limits=1, user_api="blas")
                  if free.sum() > SINGLE_THREAD_ABOVE else contextlib.nullcontext())
         with limit:
-            tau, info = _optimize(tau, free, durations, points, show_start, show_end,
-                                  tseg, vbar, norm2, alphas)
-    h = durations(tau)
+            tau_a, info = _optimize(tau_a, free, durations, points, show_start, show_end,
+                                    seg_a, vbar_a, norm2_a, alphas_a, minimum[active])
+        tau[active] = tau_a
+    h = durations(tau_a)
     times = np.concatenate([[0.0], np.cumsum(h)])
     if method == "assembly":
-        trajectory = _assemble(placed, tau)
+        trajectory = _assemble(placed, tau, join, lifts, lift_h)
     else:
         fac = Factored(h, points, show_start, show_end)
         trajectory = trajectory_from_states(times, fac.z, "banded")
@@ -403,20 +503,22 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
         info = {**info, "mjto": trajectory.info, "mjto_seconds":
                 time.perf_counter() - t_mjto}
         times = trajectory.breaks.copy()
-    jv = np.zeros(len(tau))
-    if count > 1 and method != "assembly":
+    jv = np.zeros(count - 1)
+    if active.size and method != "assembly":
         fac_final = Factored(np.diff(times), points, show_start, show_end)
-        _, jv, _ = transition_criterion(fac_final, tseg, vbar, norm2, alphas,
-                                        gradient=False)
-    starts = np.concatenate([[0], np.cumsum([p.points.shape[0] for p in placed])])
-    spans = [(float(times[starts[i]]), float(times[starts[i + 1] - 1]))
-             for i in range(count)]
-    tdur = np.array([times[s + 1] - times[s] for s in tseg])
+        _, jv_a, _ = transition_criterion(fac_final, seg_a, vbar_a, norm2_a, alphas_a,
+                                          gradient=False)
+        jv[active] = jv_a
+    spans = [(float(times[first[i]]), float(times[last[i]])) for i in range(count)]
+    tdur = np.array([times[first[k]] - times[last[k - 1]] for k in range(1, count)])
+    shapes = ["join" if join[j] else "lift" if lifts[j] > 0 else "segment"
+              for j in range(count - 1)]
     transitions = tuple(
-        TransitionInfo(item=k, mode=modes[k - 1], duration=float(tau[k - 1]),
+        TransitionInfo(item=k, mode=modes[k - 1], duration=float(tdur[k - 1]),
                        approximated=float(approx[k - 1]), mean_velocity=vbar[k - 1],
                        mean_speed=float(sbar[k - 1]), jv=float(jv[k - 1]),
-                       distance=float(dist[k - 1]))
+                       distance=float(dist[k - 1]), shape=shapes[k - 1],
+                       lift=float(lifts[k - 1]), minimum=float(minimum[k - 1]))
         for k in range(1, count))
     elapsed = time.perf_counter() - began
     return Composition(
@@ -427,18 +529,26 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
         transitions=transitions, info=info)
 
 
-def _assemble(placed: list[_Placed], tau: np.ndarray) -> Trajectory:
-    """Pure assembly: own trajectories joined by point-to-point transitions."""
+def _assemble(placed: list[_Placed], tau, join, lifts, lift_h) -> Trajectory:
+    """Pure assembly: own trajectories joined by point-to-point transitions (through the
+    raised points of a pen lift); joined items follow each other directly."""
     parts = []
     t = 0.0
     for i, p in enumerate(placed):
         own = p.trajectory
-        if i > 0:
-            prev = placed[i - 1].trajectory
-            bridge = point_to_point(
-                prev.info.positions[-1], own.info.positions[0], tau[i - 1],
-                start=(prev.info.velocities[-1], prev.info.accelerations[-1]),
-                end=(own.info.velocities[0], own.info.accelerations[0]))
+        if i > 0 and not join[i - 1]:
+            j = i - 1
+            prev = placed[j].trajectory
+            a, b = prev.info.positions[-1], own.info.positions[0]
+            bound = dict(start=(prev.info.velocities[-1], prev.info.accelerations[-1]),
+                         end=(own.info.velocities[0], own.info.accelerations[0]))
+            if lifts[j] > 0:
+                up = lifts[j] * p.normal
+                h = np.array([lift_h[j], tau[j], lift_h[j]])
+                bridge = mjtf(np.concatenate([[0.0], np.cumsum(h)]),
+                              np.vstack([a, a + up, b + up, b]), **bound)
+            else:
+                bridge = point_to_point(a, b, tau[j], **bound)
             parts.append(bridge.shifted(t))
             t += bridge.duration
         parts.append(own.shifted(t))
@@ -448,15 +558,18 @@ def _assemble(placed: list[_Placed], tau: np.ndarray) -> Trajectory:
     return Trajectory(breaks, coeffs)
 
 
-def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas):
+def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas,
+              minimum):
     """Eq. 4.2 summed over the transitions, minimized over the log durations u = log τ of
     the ``free`` ones together: Newton's method with the exact Hessian (`_solve._hessian`),
     Levenberg–Marquardt damping when it is not positive definite or a step fails, steps
     capped at 2 in log duration (×7.4), and u kept within ±log(OPTIMIZED_RANGE) of its
-    Eq. 4.3 start (variables at a bound with the gradient pushing outwards are held)."""
+    Eq. 4.3 start and above log ``minimum`` (variables at a bound with the gradient
+    pushing outwards are held)."""
     tau = tau0.copy()
     u = np.log(tau0[free])
-    lo, hi = u - np.log(OPTIMIZED_RANGE), u + np.log(OPTIMIZED_RANGE)
+    lo = np.maximum(u - np.log(OPTIMIZED_RANGE), np.log(minimum[free]))
+    hi = u + np.log(OPTIMIZED_RANGE)
     evaluations = 0
 
     def fun(u):

@@ -109,13 +109,19 @@ class Transition:
         duration: seconds, > 0, for ``"fixed"`` only (beats are converted by the show).
         alpha: weight of J_V against the duration in Eq. 4.2, in (0, 1].
         contact: whether the transition touches the work surface (pen down); ``None``
-            infers it: in contact when both neighbouring segments are.
+            infers it: between letters (writing-plane primitives with contact flags) in
+            contact only when the exit and entry join (coincide), otherwise in contact
+            when both neighbouring segments are.
+        lift: pen lift of a transition between letters that is not in contact, metres
+            above the sheet (> 0); ``None``: the neighbours' highest raised via point
+            (else `planner.compose.compose.DEFAULT_LIFT`).
     """
 
     mode: str = "optimized"
     duration: float | None = None
     alpha: float = DEFAULT_ALPHA
     contact: bool | None = None
+    lift: float | None = None
 
     def __post_init__(self):
         if self.mode not in TRANSITION_MODES:
@@ -139,6 +145,8 @@ class Transition:
             raise InputError("out of range", name="transition.alpha", value=alpha,
                              valid="0 < alpha <= 1")
         object.__setattr__(self, "alpha", alpha)
+        if self.lift is not None:
+            object.__setattr__(self, "lift", _positive(self.lift, "transition.lift"))
         if self.contact is not None and not isinstance(self.contact, bool | np.bool_):
             raise InputError("must be True, False or None", name="transition.contact",
                              value=self.contact)

@@ -266,7 +266,9 @@ def test_holds_compose(method):
     hold = Primitive(name="hold", times=[0.0, 1.0], points=np.zeros((2, 3)))
     still = compose([Item(primitive=hold), Item(primitive=hold)], method=method)
     assert still.jerk_cost == 0.0
-    assert still.transition_durations[0] == pytest.approx(1.0)  # the floor
+    # The same point twice: a join (one via point), the two holds follow each other.
+    assert still.transition_durations[0] == 0.0 and still.transitions[0].shape == "join"
+    assert still.duration == pytest.approx(2.0) and still.via_points.shape == (3, 3)
     moved = compose([Item(primitive=hold), Item(primitive=hold, placement=Placement(
         translation=[0.1, 0, 0]))], method=method)
     assert np.isfinite(moved.jerk_cost) and moved.jerk_cost > 0

@@ -32,11 +32,17 @@ def test_letters_advance_along_the_baseline():
         np.testing.assert_array_equal(it.placement.translation[1:], origin[1:])
         assert it.placement.scale == 1.0
     c = compose(items, method="optimized")
-    # Entry and exit on the baseline: via points at y = origin y at each junction.
-    for s in np.flatnonzero(c.segment_kind == "transition"):
+    # 2 mm apart: no stroke joins the letters, the pen lifts across each gap (up,
+    # across, down), from one letter's exit to the next one's entry on the baseline.
+    assert [t.shape for t in c.transitions] == ["lift", "lift"]
+    for s in np.flatnonzero(c.segment_kind == "transition")[::3]:
         assert c.via_points[s, 1] == pytest.approx(origin[1])
-        assert c.via_points[s + 1, 1] == pytest.approx(origin[1])
-    assert np.all(c.contact)  # a word is written pen down
+        assert c.via_points[s + 3, 1] == pytest.approx(origin[1])
+        assert not c.contact[s:s + 3].any()
+    # Touching (spacing 0): exit and entry join, the word is written pen down.
+    c = compose(expand_text("hey", LETTERS, origin=origin), method="optimized")
+    assert [t.shape for t in c.transitions] == ["join", "join"]
+    assert np.all(c.contact) and not np.any(c.segment_kind == "transition")
 
 
 def test_height_scales_every_letter_alike():

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from compose_shapes import line, loop, random_primitive
 
-from planner.compose import Item, Placement, Transition, compose
+from planner.compose import METHODS, Item, Placement, Transition, compose
 from planner.compose._solve import Factored, transition_criterion
+from planner.errors import InputError
 from planner.mj import mjtf
 from planner.mj.fixed_times import solve_states
 
@@ -190,14 +191,60 @@ def test_approximated_duration_at_rest_uses_the_mean_speed():
     assert c.transition_durations[0] == pytest.approx(gap / sbar, rel=1e-6)
 
 
-def test_coincident_exit_and_entry_get_the_floor_duration():
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("offset", [0.0, 4e-6])
+def test_coincident_exit_and_entry_join(method, offset):
+    # Within JOIN_TOLERANCE the exit and the entry are one via point: the primitives run
+    # into each other through it, no zero-length transition segment.
     a, b = line(), line()
     items = [Item(primitive=a), Item(primitive=b, placement=Placement(
-        translation=a.points[-1] - a.anchor))]
-    c = compose(items, method="approximated")
-    floor = min(np.mean(np.diff(a.times)), np.mean(np.diff(b.times)))
-    assert c.transitions[0].distance == pytest.approx(0.0, abs=1e-15)
-    assert c.transition_durations[0] == pytest.approx(floor, rel=1e-12)
+        translation=a.points[-1] - a.anchor + [0.0, offset, 0.0]))]
+    c = compose(items, method=method)
+    na, nb = a.num_via_points, b.num_via_points
+    assert c.via_points.shape == (na + nb - 1, 3)
+    assert list(c.segment_kind) == ["primitive"] * (na + nb - 2)
+    assert c.transitions[0].shape == "join" and c.transition_durations[0] == 0.0
+    assert list(c.via_item) == [0] * na + [1] * (nb - 1)
+    assert c.item_spans[0][1] == c.item_spans[1][0]
+    if method != "mjto":
+        assert c.duration == pytest.approx(a.duration + b.duration, rel=1e-12)
+    np.testing.assert_allclose(c.trajectory.eval(c.via_times), c.via_points, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["approximated", "optimized"])
+def test_nearly_coincident_points_outside_the_tolerance_last_the_minimum(method):
+    from planner.compose.compose import JOIN_TOLERANCE, MIN_TRANSITION
+
+    a, b = line(), line()
+    quick = Transition(alpha=1e-7)  # the optimum runs to the shortest allowed
+    items = [Item(primitive=a), Item(primitive=b, transition=quick, placement=Placement(
+        translation=a.points[-1] - a.anchor + [0.0, 3 * JOIN_TOLERANCE, 0.0]))]
+    c = compose(items, method=method)
+    floor = max(MIN_TRANSITION, min(np.mean(np.diff(a.times)), np.mean(np.diff(b.times))))
+    assert c.transitions[0].shape == "segment"
+    assert c.transitions[0].minimum == pytest.approx(floor, rel=1e-12)
+    assert c.transition_durations[0] == pytest.approx(floor, rel=1e-9)
+
+
+def test_minimum_is_never_below_ten_milliseconds():
+    # Fine primitives (mean segment 4 ms): the 10 ms controller floor takes over.
+    a = line(n=51, duration=0.2)
+    items = [Item(primitive=a), Item(primitive=a, transition=Transition(alpha=1e-7),
+                                     placement=Placement(translation=[0.3, 0.0, 0.0]))]
+    for method in ("approximated", "optimized"):
+        c = compose(items, method=method)
+        assert c.transitions[0].minimum == 0.01
+        assert c.transition_durations[0] >= 0.01 * (1 - 1e-12)
+
+
+def test_fixed_transition_below_the_minimum_is_refused_naming_the_item():
+    a = line()
+    items = [Item(primitive=a), Item(primitive=a, label="second", placement=Placement(
+        translation=[0.3, 0.0, 0.0]), transition=Transition(mode="fixed", duration=0.005))]
+    with pytest.raises(InputError) as err:
+        compose(items, method="approximated")
+    assert err.value.index == 1 and "second" in str(err.value)
+    assert err.value.value == 0.005
 
 
 def test_modes_under_each_method(rng):
@@ -257,15 +304,17 @@ def test_optimum_agrees_with_a_derivative_free_solver(rng):
     items = show(rng, 3)
     c = compose(items, method="optimized")
     alphas = np.full(2, 0.98)
+    floor = [(np.log(t.minimum), None) for t in c.transitions]  # fixed ones are refused
     res = minimize(lambda u: criterion(items, np.exp(u), alphas),
                    np.log([t.approximated for t in c.transitions]), method="Nelder-Mead",
-                   options={"xatol": 1e-9, "fatol": 1e-14, "maxiter": 4000})
+                   bounds=floor, options={"xatol": 1e-9, "fatol": 1e-14, "maxiter": 4000})
     np.testing.assert_allclose(c.transition_durations, np.exp(res.x), rtol=1e-5)
     assert c.info["criterion"] <= res.fun * (1 + 1e-12)
 
 
 def test_durations_stay_within_the_range_of_their_start(rng):
-    # With almost all weight on the duration the optimum runs to the lower bound.
+    # With almost all weight on the duration the optimum runs to the lower bound: the
+    # minimum duration, or 1/OPTIMIZED_RANGE of the Eq. 4.3 start if that is longer.
     from planner.compose.compose import OPTIMIZED_RANGE
 
     items = show(rng, 3)
@@ -273,5 +322,8 @@ def test_durations_stay_within_the_range_of_their_start(rng):
                                transition=Transition(alpha=1e-7)) for it in items[1:]]
     c = compose(quick, method="optimized")
     approx = np.array([t.approximated for t in c.transitions])
+    minimum = np.array([t.minimum for t in c.transitions])
     assert c.info["success"] and c.info["at_bound"] == [0, 1]
-    np.testing.assert_allclose(c.transition_durations, approx / OPTIMIZED_RANGE, rtol=1e-12)
+    np.testing.assert_allclose(c.transition_durations,
+                               np.maximum(approx / OPTIMIZED_RANGE, minimum), rtol=1e-12)
+    assert np.all(minimum >= 0.01)
