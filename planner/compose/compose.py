@@ -80,6 +80,13 @@ JOIN_TOLERANCE = 1e-5
 #: Pen lift of letters when neither the transition nor its neighbours give one, metres.
 DEFAULT_LIFT = 0.005
 
+#: A pen lift's up and down segments each last LIFT_TIME_FACTOR · lift / s̄ (s̄ the
+#: neighbours' mean speed; at least MIN_TRANSITION): the pen rises and lands at half
+#: the writing speed. Faster (1), the composed spline rings through the sheet after a
+#: touch-down (−1.1 mm on "the quick brown fox" with a 6.25 mm lift, against −0.33 mm);
+#: slower (3–4), the pen glides further along the sheet before it is clear of it.
+LIFT_TIME_FACTOR = 2.0
+
 
 @dataclass(frozen=True)
 class TransitionInfo:
@@ -385,9 +392,9 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
                     min(float(np.mean(p1.durations)), float(np.mean(p2.durations))))
         minimum.append(floor)
         approx.append(max(gap / speed, floor) if speed > 0 else floor)
-        # Pen up and down of a lift: the lift height at the mean speed, >= MIN_TRANSITION.
-        lift_h.append(max(MIN_TRANSITION, lifts[k - 1] / s) if lifts[k - 1] > 0 and s > 0
-                      else MIN_TRANSITION)
+        # Pen up and down of a lift (LIFT_TIME_FACTOR), at least MIN_TRANSITION.
+        up = LIFT_TIME_FACTOR * lifts[k - 1] / s if lifts[k - 1] > 0 and s > 0 else 0.0
+        lift_h.append(max(MIN_TRANSITION, up))
     tau = np.zeros(count - 1)
     for k in range(1, count):
         j = k - 1

@@ -27,7 +27,9 @@ def expand_text(text: str, letters: Mapping[str, Primitive], *, height: float | 
     baseline at the pen position, which then advances by the letter's width (its extent
     in x right of the anchor, via points, entry and exit included) plus ``spacing``; the
     transitions join each letter's exit to the next one's entry. A space advances the pen
-    by ``space`` and makes the transition across it a lift (not in contact).
+    by ``space`` and makes the transition across it a lift (not in contact). Every
+    transition carries the library's pen lift (its highest raised via point above the
+    sheet, scaled) as `Transition.lift`, unless ``transition`` sets one.
 
     Args:
         text: the characters to write (at least one letter).
@@ -97,6 +99,8 @@ def expand_text(text: str, letters: Mapping[str, Primitive], *, height: float | 
         raise InputError(f"no glyph for {ch!r} in the letter library", name="text",
                          index=i, value=ch,
                          valid="characters " + "".join(sorted(map(str, letters))))
+    # The library's pen lift: its highest raised via point above the sheet (scaled).
+    lift = max(float(np.max(p.points[:, 2] - p.anchor[2])) for p in letters.values()) * scale
     items: list[Item] = []
     pen = 0.0
     lifted = False
@@ -107,10 +111,14 @@ def expand_text(text: str, letters: Mapping[str, Primitive], *, height: float | 
             continue
         prim = letters[ch]
         tr = transition
-        if lifted and items:
-            base = transition or Transition()
+        if lift > 0 and (tr is None or tr.lift is None):
+            base = tr or Transition()
             tr = Transition(mode=base.mode, duration=base.duration, alpha=base.alpha,
-                            contact=False)
+                            contact=base.contact, lift=lift)
+        if lifted and items:
+            base = tr or Transition()
+            tr = Transition(mode=base.mode, duration=base.duration, alpha=base.alpha,
+                            contact=False, lift=base.lift)
         items.append(Item(primitive=prim, placement=Placement(
             translation=origin + rot @ np.array([pen, 0.0, 0.0]), rotation=rot,
             scale=scale), transition=tr, label=ch))

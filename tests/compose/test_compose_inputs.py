@@ -38,6 +38,8 @@ BAD_TRANSITIONS = [
     ({"alpha": 0.0}, "transition.alpha"),
     ({"alpha": 1.5}, "transition.alpha"),
     ({"contact": "yes"}, "transition.contact"),
+    ({"lift": 0.0}, "transition.lift"),
+    ({"lift": float("nan")}, "transition.lift"),
 ]
 
 
