@@ -257,22 +257,48 @@ def _own_trajectory(p: _Placed) -> Trajectory:
 _GAUSS = np.polynomial.legendre.leggauss(8)
 
 
-def _halves(tr: Trajectory):
-    """Displacements and path lengths over the first and second halves of ``tr``:
-    ((d_first, d_second) (2, 3) m, (l_first, l_second) (2,) m). Path lengths by 8-point
-    Gauss–Legendre on every piece between breaks and the midpoint."""
-    t0, t1 = tr.start_time, tr.end_time
-    mid = 0.5 * (t0 + t1)
-    x = tr.eval(np.array([t0, mid, t1]))
+def _halves(trajectories: Sequence[Trajectory]):
+    """Displacements and path lengths over the first and second halves of each
+    trajectory: (d (k, 2, 3) m, l (k, 2) m). Path lengths by 8-point Gauss–Legendre on
+    every piece, the piece holding the midpoint split there; all pieces of all
+    trajectories at once, in the pieces' normalized time s (∫|ẋ| dt = ∫|x'(s)| ds)."""
     nodes, weights = _GAUSS
-    edges = np.unique(np.concatenate([tr.breaks, [mid]]))
-    lo, hi = edges[:-1], edges[1:]
-    t = (0.5 * (hi - lo)[:, None] * (nodes[None, :] + 1) + lo[:, None])
+    coeffs = np.concatenate([tr.coefficients for tr in trajectories])  # (P, 6, d)
+    counts = np.array([tr.num_segments for tr in trajectories])
+    offset = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    owner = np.repeat(np.arange(counts.size), counts)
+    breaks = [tr.breaks for tr in trajectories]
+    mid = np.array([0.5 * (b[0] + b[-1]) for b in breaks])
+    local = np.array([min(int(np.searchsorted(b, m, side="right")) - 1, b.size - 2)
+                      for b, m in zip(breaks, mid, strict=True)])
+    s_mid = np.array([(m - b[i]) / (b[i + 1] - b[i])
+                      for b, m, i in zip(breaks, mid, local, strict=True)])
+    mid_piece = offset + local
+    # Intervals in s: every piece [0, 1], the midpoint's piece split into two.
+    piece = np.concatenate([np.arange(coeffs.shape[0]), mid_piece])
+    lo = np.zeros(piece.size)
+    hi = np.ones(piece.size)
+    hi[mid_piece] = s_mid
+    lo[coeffs.shape[0]:] = s_mid
+    second = np.concatenate([np.arange(coeffs.shape[0]) > mid_piece[owner],
+                             np.ones(mid_piece.size, bool)])
+    s = lo[:, None] + (hi - lo)[:, None] * 0.5 * (nodes[None, :] + 1.0)  # (I, 8)
     w = 0.5 * (hi - lo)[:, None] * weights[None, :]
-    speed = np.linalg.norm(tr.eval(t.ravel(), 1), axis=1).reshape(t.shape)
-    first = lo < mid
-    lengths = np.array([np.sum((w * speed)[first]), np.sum((w * speed)[~first])])
-    return np.diff(x, axis=0), lengths
+    deg = coeffs.shape[1] - 1
+    dc = coeffs[:, 1:, :] * np.arange(1, deg + 1)[None, :, None]  # x'(s) coefficients
+    c = dc[piece]  # (I, deg, d)
+    vel = c[:, -1, None, :] * np.ones((1, s.shape[1], 1))
+    for j in range(deg - 2, -1, -1):
+        vel = vel * s[:, :, None] + c[:, j, None, :]
+    seg_len = np.sum(w * np.linalg.norm(vel, axis=2), axis=1)
+    lengths = np.zeros((counts.size, 2))
+    np.add.at(lengths, (owner[piece], second.astype(int)), seg_len)
+    powers = s_mid[:, None] ** np.arange(deg + 1)[None, :]
+    x_mid = np.einsum("kj,kjd->kd", powers, coeffs[mid_piece])
+    x0 = coeffs[offset, 0, :]
+    x1 = np.sum(coeffs[offset + counts - 1], axis=1)
+    disp = np.stack([x_mid - x0, x1 - x_mid], axis=1)
+    return disp, lengths
 
 
 # ------------------------------------------------------------------ validation
@@ -373,11 +399,11 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     lifts = np.array(lifts)
     # Eq. 4.1 and 4.3 from the primitives' own trajectories; the minimum durations.
     vbar, sbar, approx, dist, minimum, lift_h = [], [], [], [], [], []
-    halves = [_halves(p.trajectory) for p in placed] if count > 1 else []
+    disp, lengths = _halves([p.trajectory for p in placed]) if count > 1 else (None, None)
     for k in range(1, count):
         p1, p2 = placed[k - 1], placed[k]
-        d1, l1 = halves[k - 1][0][1], halves[k - 1][1][1]
-        d2, l2 = halves[k][0][0], halves[k][1][0]
+        d1, l1 = disp[k - 1, 1], lengths[k - 1, 1]
+        d2, l2 = disp[k, 0], lengths[k, 0]
         half = 0.5 * (p1.trajectory.duration + p2.trajectory.duration)
         v = (d1 + d2) / half
         s = (l1 + l2) / half
