@@ -44,7 +44,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from planner.compose._solve import Factored, transition_criterion
 from planner.compose.items import Item, Transition, Variability
@@ -513,8 +512,8 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     if method in ("optimized", "mjto") and free.any():
         # One BLAS thread: the dense calls are small, and threads only add contention
         # (below a few transitions the limit costs more than it saves).
-        limit = (threadpool_limits(limits=1, user_api="blas")
-                 if free.sum() > SINGLE_THREAD_ABOVE else contextlib.nullcontext())
+        limit = (_single_blas_thread() if free.sum() > SINGLE_THREAD_ABOVE
+                 else contextlib.nullcontext())
         with limit:
             tau_a, info = _optimize(tau_a, free, durations, points, show_start, show_end,
                                     seg_a, vbar_a, norm2_a, alphas_a, minimum[active])
@@ -589,6 +588,19 @@ def _assemble(placed: list[_Placed], tau, join, lifts, lift_h) -> Trajectory:
     breaks = np.concatenate([parts[0].breaks] + [q.breaks[1:] for q in parts[1:]])
     coeffs = np.concatenate([q.coefficients for q in parts])
     return Trajectory(breaks, coeffs)
+
+
+_CONTROLLER: list = []
+
+
+def _single_blas_thread():
+    """BLAS held at one thread. The controller is made once: `threadpool_limits` alone
+    rescans the loaded libraries at every call (3 ms)."""
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER.append(ThreadpoolController())
+    return _CONTROLLER[0].limit(limits=1, user_api="blas")
 
 
 def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas,

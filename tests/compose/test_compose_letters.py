@@ -102,3 +102,50 @@ def test_no_transition_is_shorter_than_its_minimum(method):
             assert d >= max(t.minimum, 0.01) * (1 - 1e-12)
     h = np.diff(c.via_times)[c.segment_kind == "transition"]
     assert np.min(h) >= 0.01 * (1 - 1e-12)
+
+
+def criterion(c, alphas):
+    """Φ of Eq. 4.2 of a composition: α J_V + (1 − α) τ over its transitions, τ the
+    segment whose duration is solved for (the glide of a lift)."""
+    h = np.diff(c.via_times)[c.segment_kind == "transition"]
+    taus, pos = [], 0
+    for t in c.transitions:
+        if t.shape == "join":
+            taus.append(0.0)
+            continue
+        width = 3 if t.shape == "lift" else 1
+        taus.append(h[pos + width // 2])
+        pos += width
+    jv = np.array([t.jv for t in c.transitions])
+    keep = np.array([t.shape != "join" for t in c.transitions])
+    return float(np.sum((alphas * jv + (1 - alphas) * np.array(taus))[keep]))
+
+
+def test_optimized_lifts_are_a_stationary_point_of_the_criterion():
+    # The joint Newton solve over a show with joins and lifts: fixing the transitions at
+    # the optimized durations reproduces Φ, and every 0.2 % move of one raises it.
+    from planner.compose import Item, Transition
+
+    items = expand_text("hey ab", letters(), height=0.05)
+    c = compose(items, method="optimized")
+    alphas = np.array([it.transition.alpha for it in items[1:]])
+    assert {"lift", "join"} <= {t.shape for t in c.transitions}
+    assert criterion(c, alphas) == pytest.approx(c.info["criterion"], rel=1e-10)
+
+    def phi(durations):
+        fixed = [items[0]] + [
+            it if d == 0 else Item(
+                primitive=it.primitive, placement=it.placement, label=it.label,
+                transition=Transition(mode="fixed", duration=d, lift=it.transition.lift,
+                                      contact=it.transition.contact))
+            for it, d in zip(items[1:], durations, strict=True)]
+        return criterion(compose(fixed, method="approximated"), alphas)
+
+    tau = c.transition_durations
+    best = phi(tau)
+    assert best == pytest.approx(c.info["criterion"], rel=1e-10)
+    for k in np.flatnonzero(tau > 0):
+        for sign in (-1, 1):
+            moved = tau.copy()
+            moved[k] *= 1 + sign * 2e-3
+            assert phi(moved) > best
