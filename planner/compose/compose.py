@@ -249,8 +249,10 @@ def _vary(p: _Placed, rng, variability: Variability | None) -> None:
 
 
 def _own_trajectory(p: _Placed) -> Trajectory:
+    """The item's MJTF at its own via times (the banded system of `Factored`)."""
     times = np.concatenate([[0.0], np.cumsum(p.durations)])
-    return mjtf(times, p.points, start=p.start, end=p.end)
+    return trajectory_from_states(times, Factored(p.durations, p.points, p.start,
+                                                  p.end).z, "banded")
 
 
 _GAUSS = np.polynomial.legendre.leggauss(8)
