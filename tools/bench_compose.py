@@ -4,6 +4,10 @@
     python tools/bench_compose.py           # 5 and 60 primitives, all four methods
     python tools/bench_compose.py --quick   # 5 primitives only
 
+then letters (examples/libraries/scripts at 5 cm, `expand_text`): "hey" and "the quick
+brown fox" with every method: jerk, duration, CPU time, the lowest point of the pen
+(z, below the sheet when negative) and the shortest transition segment.
+
 Prints, never asserts. Synthetic, seeded primitives: smooth random curves (a few
 harmonics, 0.1 m across) through 20 via points over about 1 s, at rest at both ends, with
 their own MJTO via times (as a library stores them, §4.1); placed 0.15 m apart along x.
@@ -77,6 +81,29 @@ def bench(count: int, repeat: int, rng, mjto_method: str) -> None:
           f"{ref.info['mjto_seconds']:.3f} s of the {best['mjto']:.3f} s")
 
 
+def bench_letters() -> None:
+    from pathlib import Path
+
+    from planner.compose import expand_text
+    from planner.primitives import load_library
+
+    library = load_library(Path(__file__).resolve().parents[1] / "examples" / "libraries"
+                           / "scripts")
+    for text in ("hey", "the quick brown fox"):
+        items = expand_text(text, library, height=0.05)
+        print(f"\nletters {text!r} ({len(items)} letters, 5 cm)")
+        print(f"{'method':>13} {'CPU ms':>8} {'duration s':>11} {'jerk m²/s⁵':>12} "
+              f"{'lowest z mm':>12} {'shortest transition ms':>23}")
+        for m in METHODS:
+            began = time.process_time()
+            c = compose(items, method=m)
+            cpu = time.process_time() - began
+            z = c.trajectory.eval(np.linspace(0.0, c.duration, 40_000))[:, 2]
+            h = np.diff(c.via_times)[c.segment_kind == "transition"]
+            print(f"{m:>13} {cpu * 1e3:8.2f} {c.duration:11.4f} {c.jerk_cost:12.5g} "
+                  f"{np.min(z) * 1e3:12.3f} {np.min(h) * 1e3:23.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="5 primitives only")
@@ -87,6 +114,7 @@ def main() -> None:
     bench(5, 5, rng, args.mjto_method)
     if not args.quick:
         bench(60, 3, rng, args.mjto_method)
+    bench_letters()
 
 
 if __name__ == "__main__":

@@ -5,8 +5,21 @@ Semantics (the choices the seed leaves open):
 
 - Via points of an item: its primitive's via points, placed (`Placement`); when the
   primitive's ``entry`` (``exit``) differs from its first (last) via point it is added
-  before (after) them, joined in the primitive's mean speed (path length / duration).
-  A transition is one segment from the last via point of an item to the first of the next.
+  before (after) them, joined in the primitive's mean speed (path length / duration) —
+  except for letters (frame ``"writing_plane"`` with contact flags), whose entry and exit
+  only place them: a connector there would drag the pen across the sheet.
+- Transitions, from the last via point of an item to the first of the next:
+  a *join* when the two are within JOIN_TOLERANCE (they merge into one via point, the
+  primitives run into each other through it; no segment, duration 0); a *lift* between
+  letters when not in contact (up ``lift`` along the sheet's normal, across, down: three
+  segments through two raised via points, the up and down ones lasting
+  LIFT_TIME_FACTOR · lift / s̄); otherwise one segment. Between letters a transition is
+  in contact only when it joins (a gap holds no stroke); otherwise when both
+  neighbouring segments are. `Transition.contact` overrides the inference.
+- Minimum duration: no transition (its segment; a lift's glide) lasts less than
+  max(MIN_TRANSITION = 10 ms, the neighbours' shorter mean segment duration), whatever
+  its mode: Eq. 4.3 durations are raised to it, optimized ones bounded by it, fixed ones
+  below it (a lift: below it + 2 · 10 ms) refused with an InputError naming the item.
 - Durations: inside an item its stored via durations times ``placement.time_scale``
   (never re-optimized except by ``"mjto"``); transitions per `Transition`.
 - End conditions: the show starts with ``start`` and ends with ``end``; ``None`` takes the
@@ -22,9 +35,7 @@ Semantics (the choices the seed leaves open):
   nothing moving around it (two holds at one point) keeps its Eq. 4.3 duration.
 - Eq. 4.3 uses the velocities of the primitives' own trajectories at the two ends of the
   transition. When their mean is below s̄/10 (ends at rest: Eq. 4.3 would divide by ~0),
-  the mean speed s̄ replaces it. Every transition lasts at least the shorter of the two
-  neighbours' mean segment durations (coincident exit and entry points would otherwise
-  give 0 s).
+  the mean speed s̄ replaces it.
 
 Methods (§4.4, Fig. 4.8–4.13): ``"assembly"`` (the primitives' own trajectories, placed,
 joined by point-to-point transitions with their neighbours' end states; non-fixed
@@ -126,11 +137,13 @@ class Composition:
 
     Attributes:
         trajectory: the composed `planner.mj.Trajectory`.
-        via_times: (n,) s; via_points: (n, 3) m; via_item: (n,) item index of each point.
-        segment_kind: (n−1,) ``"primitive"`` or ``"transition"``.
+        via_times: (n,) s; via_points: (n, 3) m; via_item: (n,) item index of each point
+            (a join's point is the earlier item's; a lift's raised points the later's).
+        segment_kind: (n−1,) ``"primitive"`` or ``"transition"`` (a lift: three).
         contact: (n−1,) bool, segment touches the work surface (pen down).
         item_spans: (t0, t1) of each item, seconds.
-        transition_durations: (K−1,) s.
+        transition_durations: (K−1,) s, from an item's last via point to the next one's
+            first (0 for a join).
         jerk_cost: ½∫‖x⃛‖² dt, m²/s⁵.
         method: the method used; solve_seconds: wall time of the solve.
         labels: the items' labels.
