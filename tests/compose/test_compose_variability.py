@@ -68,3 +68,21 @@ def test_points_fill_the_ball_uniformly():
     d = np.linalg.norm(np.array(moved) - base, axis=2).ravel()
     assert np.mean(d) == pytest.approx(0.75, abs=0.03)
     assert np.mean(d <= 0.5) == pytest.approx(0.125, abs=0.03)
+
+
+@pytest.mark.parametrize("method", ["assembly", "approximated", "optimized"])
+def test_a_join_stays_one_via_point_under_variability(method):
+    # Joins are found on the nominal placement: the varied via point is shared, so the
+    # primitives still run into each other (no gap of up to twice the radius to bridge).
+    a = line()
+    joined = [Item(primitive=a), Item(primitive=a, placement=Placement(
+        translation=a.points[-1] - a.anchor))]
+    c = compose(joined, method=method, variability=VAR, seed=3)
+    assert c.transitions[0].shape == "join"
+    assert c.via_points.shape[0] == 2 * a.num_via_points - 1
+    t = c.via_times
+    np.testing.assert_allclose(c.trajectory.eval(t), c.via_points, atol=1e-12)
+    if method == "assembly":  # the two own trajectories meet at the shared point
+        k = a.num_via_points - 1
+        np.testing.assert_allclose(c.trajectory.eval(t[k] - 1e-9)[0], c.via_points[k],
+                                   atol=1e-9)
