@@ -20,6 +20,8 @@ Semantics (the choices the seed leaves open):
   max(MIN_TRANSITION = 10 ms, the neighbours' shorter mean segment duration), whatever
   its mode: Eq. 4.3 durations are raised to it, optimized ones bounded by it, fixed ones
   below it (a lift: below it + 2 · 10 ms) refused with an InputError naming the item.
+  Under ``"mjto"`` MJTO re-times every segment without bounds: the minimum holds for its
+  start, not for its result (on the letters its shortest transition segment is 92 ms).
 - Durations: inside an item its stored via durations times ``placement.time_scale``
   (never re-optimized except by ``"mjto"``); transitions per `Transition`.
 - End conditions: the show starts with ``start`` and ends with ``end``; ``None`` takes the
