@@ -623,8 +623,12 @@ def _single_blas_thread():
 def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas,
               minimum):
     """Eq. 4.2 summed over the transitions, minimized over the log durations u = log τ of
-    the ``free`` ones together: Newton's method with the exact Hessian (`_solve._hessian`),
-    Levenberg–Marquardt damping when it is not positive definite or a step fails, steps
+    the ``free`` ones together: Newton's method with the exact Hessian (`_solve._hessian`)
+    at the start, then BFGS updates of it (a fresh exact Hessian after a refused step or
+    a failed curvature condition, and to confirm a stop predicted by an updated model
+    unless the gradient is already below 1e-7 Φ: at 60 transitions one exact Hessian
+    costs ~4 gradient evaluations), Levenberg–Marquardt damping when the model is not
+    positive definite or a step fails, steps
     capped at 2 in log duration (×7.4), and u kept within ±log(OPTIMIZED_RANGE) of its
     Eq. 4.3 start and above log ``minimum`` (variables at a bound with the gradient
     pushing outwards are held)."""
@@ -658,6 +662,7 @@ def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alph
     phi, g, hess = fun(u)
     phi0 = phi
     damping = 0.0
+    model, refresh, exact, exact_model = None, True, 0, False
     status, success, it = "iteration limit", False, 0
     # Φ is a sum of durations in seconds: converged when the projected gradient of every
     # log duration is below 1e-10 Φ, or Newton's predicted decrease below 1e-15 Φ.
@@ -669,7 +674,10 @@ def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alph
         if ga.size == 0 or np.max(np.abs(ga)) <= 1e-10 * phi:
             status, success = "gradient below tolerance", True
             break
-        ha = hess()[np.ix_(act, act)]
+        if refresh:
+            model, refresh, exact_model = hess(), False, True
+            exact += 1
+        ha = model[np.ix_(act, act)]
         scale = float(np.mean(np.abs(np.diag(ha)))) or 1.0
         while True:
             try:
@@ -680,24 +688,39 @@ def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alph
         step_a = -np.linalg.solve(chol.T, np.linalg.solve(chol, ga))
         decrease = -0.5 * float(ga @ step_a)
         if decrease <= 1e-15 * phi:
-            status, success = "predicted decrease below tolerance", True
-            break
+            if exact_model or np.max(np.abs(ga)) <= 1e-7 * phi:
+                status, success = "predicted decrease below tolerance", True
+                break
+            refresh = True  # a BFGS model's prediction: confirm with the exact Hessian
+            continue
         step_a *= min(1.0, 2.0 / np.max(np.abs(step_a)))
         step = np.zeros_like(u)
         step[act] = step_a
         u_new = np.clip(u + step, lo, hi)
         phi_new, g_new, hess_new = fun(u_new)
         if phi_new < phi or (phi_new <= phi and np.max(np.abs(g_new)) < np.max(np.abs(g))):
+            # BFGS update of the model from the exact Hessian; a fresh exact one when
+            # the curvature condition fails or a step is refused.
+            s_u, y_g = u_new - u, g_new - g
+            sy = float(s_u @ y_g)
+            if sy > 1e-12 * np.linalg.norm(s_u) * np.linalg.norm(y_g):
+                bs = model @ s_u
+                model = model - np.outer(bs, bs) / float(s_u @ bs) + np.outer(y_g, y_g) / sy
+                exact_model = False
+            else:
+                refresh = True
             u, phi, g, hess = u_new, phi_new, g_new, hess_new
             damping = damping / 4 if damping > 1e-8 else 0.0
         else:
+            refresh = True
             damping = max(4 * damping, 1e-4)
             if damping > 1e12:
                 status, success = "no step decreases the criterion", True
                 break
     tau[free] = np.exp(u)
     at_bound = np.flatnonzero((u <= lo) | (u >= hi)).tolist()
-    info = {"iterations": it, "evaluations": evaluations, "status": status,
+    info = {"iterations": it, "evaluations": evaluations, "hessians": exact,
+            "status": status,
             "success": success, "criterion": float(phi), "initial_criterion": float(phi0),
             "gradient": g.copy(), "at_bound": at_bound}
     if not success:
