@@ -43,10 +43,11 @@ Methods (§4.4, Fig. 4.8–4.13): ``"assembly"`` (the primitives' own trajectori
 joined by point-to-point transitions with their neighbours' end states; non-fixed
 transition durations by Eq. 4.3), ``"approximated"`` (one MJTF, Eq. 4.3 durations),
 ``"optimized"`` (one MJTF, Eq. 4.1–4.2 durations solved for together by Newton's method
-on log durations with the exact adjoint gradient and Hessian) and ``"mjto"`` (every via
-time free, `planner.mj.mjto`, with the total duration of ``"optimized"`` and its times as
-the start). The optimized criterion is Eq. 4.2 summed over every transition, fixed and
-approximated ones included: their J_V depends on the free durations through the states.
+on log durations with the exact adjoint gradient, the exact Hessian then BFGS updates)
+and ``"mjto"`` (every via time free, `planner.mj.mjto`, with the total duration of
+``"optimized"`` and its times as the start). The optimized criterion is Eq. 4.2 summed
+over every transition, fixed and approximated ones included: their J_V depends on the
+free durations through the states.
 """
 
 from __future__ import annotations
