@@ -147,8 +147,10 @@ def test_trajectory_is_in_the_base_frame(built):
     for r in range(4):
         expected = traj_W.eval(data[:, 0], r) @ X_BW[:3, :3].T + (X_BW[:3, 3] if r == 0
                                                                    else 0)
+        # 1e-9 of the largest value: at a via time the two neighbouring segments give the
+        # (continuous) derivative with different rounding, up to ~2e-10 of it for the jerk.
         assert_allclose(data[:, 1 + 3 * r:4 + 3 * r], expected, rtol=1e-10,
-                        atol=1e-10 * np.abs(expected).max())
+                        atol=1e-9 * np.abs(expected).max())
 
 
 def test_cli_output_equals_the_library_call(built):
