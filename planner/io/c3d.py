@@ -1,0 +1,150 @@
+"""C3D marker files, read through ezc3d (points only; analog channels are ignored).
+
+Units come from the ``POINT:UNITS`` parameter; the up axis from ``POINT:Y_SCREEN`` (the
+axis a viewer draws upwards, e.g. ``+Z``) when the file has it. ezc3d returns NaN for
+points flagged invalid (negative residual), so gaps arrive as NaN.
+
+Files ezc3d reads with a warning sign are checked here rather than trusted:
+
+- ``POINT:DATA_START`` that disagrees with the header's data block (seen in a DEC,
+  16-bit-integer file whose parameter says 0): ezc3d reads the data from the header's
+  block; we check that the frame count it returns equals the header's
+  ``last_frame − first_frame + 1`` and ``POINT:FRAMES`` (when that is not the
+  65535-overflow value), and record the disagreement in the notes. A count that does not
+  match is an `InputError`: the data block would be misplaced.
+- ``POINT:RATE`` missing or not positive: an `InputError` (the header's rate is used
+  when the parameter is absent).
+- A file ezc3d cannot parse at all: an `InputError` carrying ezc3d's message.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from planner.errors import InputError
+from planner.mocap.recording import RawRecording, Recording, finish
+
+
+def _param(params, group, name):
+    try:
+        return params[group][name]["value"]
+    except KeyError:
+        return None
+
+
+def _first(values):
+    if values is None:
+        return None
+    values = list(np.atleast_1d(values))
+    return values[0] if values else None
+
+
+def read_raw(path) -> RawRecording:
+    """Reads the markers of a C3D file in its own units and axes."""
+    import ezc3d
+
+    path = str(path)
+    if not Path(path).is_file():
+        raise InputError("no such file", source=path)
+    try:
+        c3d = ezc3d.c3d(path)
+    except Exception as exc:  # ezc3d raises RuntimeError/ValueError/IOError
+        raise InputError(f"ezc3d cannot read it: {exc}", source=path) from None
+    params = c3d["parameters"]
+    header = c3d["header"]["points"]
+    notes = []
+    labels = list(_param(params, "POINT", "LABELS") or [])
+    # Files with more than 255 markers continue the list in LABELS2, LABELS3, ...
+    k = 2
+    while _param(params, "POINT", f"LABELS{k}") is not None:
+        labels += list(_param(params, "POINT", f"LABELS{k}"))
+        k += 1
+    points = np.asarray(c3d["data"]["points"], dtype=float)  # (4, M, N)
+    if points.ndim != 3 or points.shape[0] < 3:
+        raise InputError("no 3-D point data", name="POINT", value=points.shape, source=path)
+    num_markers, num_frames = points.shape[1], points.shape[2]
+    if num_frames < 2:
+        raise InputError("fewer than 2 frames of point data", name="POINT:FRAMES",
+                         value=num_frames, source=path)
+    if len(labels) < num_markers:
+        notes.append(f"POINT:LABELS names {len(labels)} of {num_markers} markers; the "
+                     "others are called M<index>")
+        labels += [f"M{i:03d}" for i in range(len(labels), num_markers)]
+    labels = [str(lab).strip() for lab in labels[:num_markers]]
+    # Frame count: ezc3d's data against the header and POINT:FRAMES.
+    expected = int(header["last_frame"]) - int(header["first_frame"]) + 1
+    frames_param = _first(_param(params, "POINT", "FRAMES"))
+    if num_frames != expected and expected > 0:
+        raise InputError("the point data has a different frame count from the header",
+                         name="POINT", value=num_frames,
+                         valid=f"{expected} frames (header first/last frame)", source=path)
+    if frames_param is not None and int(frames_param) not in (num_frames, 65535, -1):
+        notes.append(f"POINT:FRAMES says {int(frames_param)} frames; the data and the header "
+                     f"hold {num_frames} (used)")
+    data_start = _first(_param(params, "POINT", "DATA_START"))
+    if data_start is not None:
+        header_start = _header_data_start(path)
+        if header_start is not None and int(data_start) != header_start:
+            notes.append(f"POINT:DATA_START is {int(data_start)} but the header's data "
+                         f"block is {header_start}; the header's is used (as ezc3d does), "
+                         "and the frame count matches it")
+    rate = _first(_param(params, "POINT", "RATE"))
+    if rate is None:
+        rate = header["frame_rate"]
+        notes.append("no POINT:RATE; the header's frame rate is used")
+    rate = float(rate)
+    if not np.isfinite(rate) or rate <= 0:
+        raise InputError("must be a positive rate", name="POINT:RATE", value=rate,
+                         source=path)
+    units = _first(_param(params, "POINT", "UNITS"))
+    units = str(units).strip() if units is not None and str(units).strip() else None
+    up, reason = None, ""
+    y_screen = _first(_param(params, "POINT", "Y_SCREEN"))
+    if y_screen is not None:
+        text = str(y_screen).strip().upper()
+        if text in ("+X", "+Y", "+Z", "X", "Y", "Z"):
+            up, reason = text[-1].lower(), f"POINT:Y_SCREEN = {text}"
+        elif text:
+            notes.append(f"POINT:Y_SCREEN = {text!r} points down; not used as the up axis")
+    seen = {}
+    channels = {}
+    for i, label in enumerate(labels):
+        name = label
+        if name in seen:
+            seen[name] += 1
+            name = f"{label}#{seen[label]}"
+            notes.append(f"marker label {label!r} repeats; this one is {name!r}")
+        else:
+            seen[name] = 1
+        channels[name] = points[:3, i, :].T.copy()
+    times = np.arange(num_frames) / rate
+    return RawRecording(file=path, rate=rate, times=times, channels=channels,
+                        kind="markers", units=units, up=up, up_reason=reason,
+                        notes=tuple(notes))
+
+
+def _header_data_start(path: str) -> int | None:
+    """The header's data start block (word 9, 1-based 512-byte blocks), or None.
+
+    The 16-bit word's byte order follows the processor type stored in the parameter
+    section (84 Intel, 85 DEC: little-endian; 86 MIPS: big-endian).
+    """
+    try:
+        with open(path, "rb") as f:
+            head = f.read(512)
+            block = head[0]
+            f.seek((block - 1) * 512)
+            param_head = f.read(4)
+    except OSError:  # pragma: no cover - the file was just read by ezc3d
+        return None
+    if len(head) < 18 or len(param_head) < 4 or block < 1:
+        return None
+    order = "big" if param_head[3] == 86 else "little"
+    return int.from_bytes(head[16:18], order)
+
+
+def read_c3d(path, *, units=None, up=None) -> Recording:
+    """Reads a C3D file as a `Recording` (metres, z up); see `planner.mocap.recording`."""
+    return finish(read_raw(path), units=units, up=up)
