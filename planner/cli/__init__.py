@@ -49,6 +49,8 @@ def _register() -> None:
     from planner.cli import trajectory
 
     main.add_command(trajectory.command)
+    from planner.cli import mocap
+    main.add_command(mocap.command)
 
 
 _register()

@@ -1,0 +1,301 @@
+"""``planner mocap``: list motion-capture files and import their motions as primitives.
+
+``planner mocap list FILE`` shows what a recording holds; ``planner mocap import FILE
+--marker NAME --out LIBDIR`` reads it, fills short gaps and splits at long ones, low-pass
+filters it (zero phase), optionally subtracts a reference marker, cuts it into segments,
+fits each segment with minimum-jerk via points (§4.1, Wada & Kawato) and saves the
+primitives into a library folder (§7.2).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import click
+
+from planner.cli import handle_errors
+
+_units_option = click.option(
+    "--units", default=None, metavar="UNIT",
+    help="Length unit of the file when it does not state one: m, cm, mm, in, ft, cmu "
+         "(CMU BVH: 1/0.45 inch) or metres per unit.")
+_up_option = click.option(
+    "--up", type=click.Choice(["x", "y", "z"]), default=None,
+    help="The file's up axis (turned into z); default: the file's or its format's.")
+
+
+@click.group("mocap")
+def group():
+    """Motion-capture recordings (C3D, BVH, TRC, marker CSV) → primitive libraries."""
+
+
+@group.command("list")
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@_units_option
+@_up_option
+@click.option("--max-gap", type=float, default=0.1, show_default=True,
+              help="Gaps up to this many seconds count as fillable.")
+@handle_errors
+def list_command(file, units, up, max_gap):
+    """Show FILE's channels, rate, frames, duration, units, up axis and gaps."""
+    import numpy as np
+
+    from planner.errors import InputError
+    from planner.mocap.gaps import find_gaps
+    from planner.mocap.recording import finish, read_raw
+
+    raw = read_raw(file)
+    try:
+        rec = finish(raw, units=units, up=up)
+        units_text = rec.units_in_file
+        up_text = rec.up_in_file
+        notes = rec.notes
+    except InputError as exc:
+        if exc.name not in ("units", "up"):
+            raise
+        rec = None
+        units_text = raw.units or "not stated (pass --units)"
+        up_text = raw.up or "not stated (pass --up)"
+        notes = raw.notes
+    n = raw.times.size
+    kind = "joints (forward kinematics)" if raw.kind == "joints" else "markers"
+    click.echo(f"{file}")
+    click.echo(f"  {len(raw.channels)} {kind}, {raw.rate:.6g} Hz, {n} frames, "
+               f"{raw.times[-1] - raw.times[0]:.4g} s")
+    click.echo(f"  units: {units_text}; up axis: {up_text}"
+               + ("" if rec is None else " (channels in metres, z up)"))
+    for note in notes:
+        click.echo(f"  note: {note}")
+    dt = 1.0 / raw.rate
+    width = max(12, *(len(name) for name in raw.channels))
+    click.echo(f"  {'channel':<{width}}  {'valid':>6}  {'gaps':>4}  {'fillable':>8}  "
+               f"{'longest gap':>11}")
+    for name, values in raw.channels.items():
+        values = np.asarray(values, dtype=float)
+        valid = ~np.isnan(values).any(axis=1)
+        gaps = find_gaps(values)
+        if not valid.any():
+            status = "   no valid sample"
+        elif np.all(values[valid] == 0):
+            status = "   all zeros"
+        else:
+            status = ""
+        interior = [(a, b) for a, b in gaps if a > 0 and b < n]
+        fillable = sum((b - a) * dt <= max_gap * (1 + 1e-9) for a, b in interior)
+        longest = max(((b - a) * dt for a, b in gaps), default=0.0)
+        longest_text = f"{longest:.3g} s" if gaps else "-"
+        click.echo(f"  {name:<{width}}  {100 * valid.mean():5.1f}%  {len(gaps):>4}  "
+                   f"{fillable:>8}  {longest_text:>11}{status}")
+
+
+@group.command("import")
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.option("--marker", required=True, help="The channel (marker or joint) to import.")
+@click.option("--out", "out", required=True, type=click.Path(file_okay=False),
+              help="Library folder to add the primitives to (created if missing).")
+@click.option("--start", type=float, default=None, help="Start time, s from the first frame.")
+@click.option("--end", type=float, default=None, help="End time, s from the first frame.")
+@click.option("--split", type=click.Choice(["none", "auto"]), default="none",
+              show_default=True,
+              help="auto: cut at speed minima (pauses) into several primitives.")
+@click.option("--min-duration", type=float, default=0.3, show_default=True,
+              help="Shortest segment with --split auto, s.")
+@click.option("--threshold", type=float, default=0.1, show_default=True,
+              help="Pause speed with --split auto, as a fraction of the peak speed.")
+@click.option("--tolerance", type=float, default=None,
+              help="Fit tolerance on the max error, m (default max(2 mm, 1 % of the "
+                   "motion's extent)).")
+@click.option("--max-via-points", type=int, default=100, show_default=True,
+              help="Cap on the via points of one primitive.")
+@click.option("--cutoff", type=float, default=6.0, show_default=True,
+              help="Low-pass cut-off, Hz (zero-phase Butterworth, order 4); 0: no filter.")
+@click.option("--max-gap", type=float, default=0.1, show_default=True,
+              help="Longest gap filled by a spline, s; longer gaps split the channel.")
+@click.option("--reference", default=None,
+              help="Subtract this marker (motion relative to it, e.g. a thorax marker).")
+@_units_option
+@_up_option
+@click.option("--plot", is_flag=True, help="Write LIBDIR/plots/<primitive>.png: the "
+                                           "recording against its fit.")
+@click.option("--force", is_flag=True, help="Replace primitives (and plots) of the same "
+                                            "name.")
+@click.option("--name", "prefix", default=None,
+              help="Primitive name, or prefix of the numbered names (default: the marker).")
+@handle_errors
+def import_command(file, marker, out, start, end, split, min_duration, threshold,
+                   tolerance, max_via_points, cutoff, max_gap, reference, units, up, plot,
+                   force, prefix):
+    """Fit FILE's MARKER trajectory with minimum-jerk primitives and add them to LIBDIR."""
+    import re
+
+    import numpy as np
+
+    from planner.errors import InputError
+    from planner.mocap import (
+        check_channel,
+        fill_gaps,
+        lowpass,
+        read_recording,
+        relative_to,
+        segment_at_speed_minima,
+        segments_from_ranges,
+    )
+    from planner.primitives import Source, load_library, save_library
+    from planner.primitives.fit import fit_recording
+
+    rec = read_recording(file, units=units, up=up)
+    x = check_channel(rec.channel(marker), marker, source=file)
+    if reference is not None:
+        r = check_channel(rec.channel(reference), reference, source=file)
+        x = relative_to(x, r, name=marker, reference_name=reference)
+    t = rec.times
+    gaps = fill_gaps(t, x, max_gap=max_gap, name=marker, source=file)
+    if cutoff < 0:
+        raise InputError("must be a frequency in Hz, or 0 for no filter", name="--cutoff",
+                         value=cutoff)
+    if cutoff > 0:
+        samples, spec = lowpass(gaps.samples, rec.rate, cutoff, name=marker)
+        filter_text, cutoff_value = spec.description, spec.cutoff
+    else:
+        samples, filter_text, cutoff_value = np.array(gaps.samples), None, None
+    if gaps.filled:
+        click.echo(f"{marker}: filled {len(gaps.filled)} gap(s) of at most {max_gap:g} s "
+                   "by a cubic spline")
+    if gaps.unfilled:
+        click.echo(f"{marker}: {len(gaps.unfilled)} gap(s) longer than {max_gap:g} s or at "
+                   f"an end; the channel is split into {len(gaps.pieces)} piece(s)")
+
+    # Segments: the given range, else the pieces left by long gaps; split further on pauses.
+    if start is not None or end is not None:
+        lo = t[0] if start is None else start
+        hi = t[-1] if end is None else end
+        pieces = segments_from_ranges(t, [(lo, hi)], pieces=gaps.pieces)
+        pieces = [(p.start, p.stop) for p in pieces]
+    else:
+        pieces = list(gaps.pieces)
+    segments = []
+    for a, b in pieces:
+        if t[b - 1] - t[a] < min_duration:
+            click.echo(f"{marker}: skipped {t[a]:.3f}–{t[b - 1]:.3f} s (shorter than "
+                       f"{min_duration:g} s between gaps)")
+            continue
+        if split == "auto":
+            for seg in segment_at_speed_minima(t[a:b], samples[a:b],
+                                               min_duration=min_duration,
+                                               threshold=threshold):
+                segments.append((a + seg.start, a + seg.stop))
+        else:
+            segments.append((a, b))
+    if not segments:
+        raise InputError("no segment left to fit (gaps too long or range too short)",
+                         name="--marker", value=marker, source=file)
+
+    base = prefix if prefix is not None else re.sub(r"[^A-Za-z0-9_.-]", "_", marker)
+    base = base.lstrip(".") or "mocap"
+    if len(segments) == 1:
+        names = [base]
+    else:
+        digits = len(str(len(segments)))
+        names = [f"{base}_{k + 1:0{digits}d}" for k in range(len(segments))]
+
+    out_path = Path(out)
+    existing = {}
+    description = ""
+    if (out_path / "library.json").is_file():
+        existing = load_library(out_path)
+        try:
+            description = json.loads((out_path / "library.json").read_text(
+                encoding="utf-8")).get("description", "")
+        except (OSError, ValueError):  # pragma: no cover - load_library read it already
+            description = ""
+    clash = [n for n in names if n in existing]
+    if clash and not force:
+        raise InputError("the library already has a primitive of this name (use --force "
+                         "to replace it)", name="--name", value=clash[0],
+                         source=str(out_path))
+    plot_dir = out_path / "plots"
+    if plot and not force:
+        taken = [n for n in names if (plot_dir / f"{n}.png").exists()]
+        if taken:
+            raise InputError("a plot of this name exists (use --force to replace it)",
+                             name="--plot", value=taken[0], source=str(plot_dir))
+
+    channel = marker if reference is None else f"{marker}-{reference}"
+    results = []
+    jobs = list(zip(names, segments, strict=True))
+    with contextlib.ExitStack() as stack:
+        if sys.stderr.isatty() and len(jobs) > 1:
+            jobs = stack.enter_context(click.progressbar(jobs, label="fitting",
+                                                         file=sys.stderr))
+        for name, (a, b) in jobs:
+            source = Source(kind="mocap", file=str(file), channel=channel,
+                            start=float(t[a]), end=float(t[b - 1]), rate=rec.rate,
+                            filter=filter_text, cutoff=cutoff_value)
+            fit = fit_recording(t[a:b], samples[a:b], name=name, tolerance=tolerance,
+                                max_via_points=max_via_points, source=source)
+            described = f"{channel} from {Path(file).name}, {t[a]:.3f}–{t[b - 1]:.3f} s"
+            results.append((fit.primitive.replace(description=described), fit, a, b))
+
+    library = dict(existing)
+    for prim, _, _, _ in results:
+        library[prim.name] = prim
+    save_library(library, out_path, description=description)
+    if plot:
+        plot_dir.mkdir(parents=True, exist_ok=True)
+        for prim, fit, a, b in results:
+            _plot(plot_dir / f"{prim.name}.png", t[a:b], x[a:b], samples[a:b], prim, fit)
+
+    click.echo(f"{file}: {marker} → {len(results)} primitive(s) in {out_path}")
+    header = (f"{'primitive':<24} {'duration':>9} {'via':>4} {'rms mm':>7} {'max mm':>7} "
+              f"{'tol mm':>7}  capped")
+    click.echo(header)
+    for prim, fit, _, _ in results:
+        click.echo(f"{prim.name:<24} {prim.duration:8.3f}s {prim.num_via_points:>4} "
+                   f"{fit.rms_error * 1e3:7.2f} {fit.max_error * 1e3:7.2f} "
+                   f"{fit.tolerance * 1e3:7.2f}  {'yes' if fit.capped else 'no'}")
+    if any(fit.capped for _, fit, _, _ in results):
+        click.echo("capped: the fit stopped at --max-via-points above the tolerance; raise "
+                   "the cap, loosen --tolerance or split the recording")
+
+
+def _plot(path: Path, t, raw, samples, prim, fit) -> None:
+    """One PNG: x, y, z of the recording (raw and filtered) against the fitted primitive."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    tt = t - t[0]
+    fine = np.linspace(0.0, prim.duration, max(200, 4 * tt.size))
+    fitted = prim.trajectory().eval(fine)
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+    for k, ax in enumerate(axes):
+        ax.plot(tt, raw[:, k], ".", ms=2, color="0.6", label="recording")
+        ax.plot(tt, samples[:, k], "-", lw=1, color="tab:blue", label="filled, filtered")
+        ax.plot(fine, fitted[:, k], "-", lw=1, color="tab:red", label="minimum-jerk fit")
+        ax.plot(prim.times, prim.points[:, k], "o", ms=3, color="tab:red")
+        ax.set_ylabel(f"{'xyz'[k]} (m)")
+    axes[0].legend(loc="best", fontsize=8)
+    axes[0].set_title(f"{prim.name}: {prim.num_via_points} via points, max error "
+                      f"{fit.max_error * 1e3:.2f} mm (tolerance {fit.tolerance * 1e3:.2f} mm)")
+    axes[-1].set_xlabel("t (s)")
+    fig.tight_layout()
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=100)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    finally:
+        plt.close(fig)
+
+
+command = group
