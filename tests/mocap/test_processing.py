@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from _mocap_data import real
 from numpy.testing import assert_allclose
 from scipy.signal import butter, sosfilt
 from scipy.special import erf
 
-from _mocap_data import real
 from planner.errors import InputError
 from planner.mocap import (
     check_channel,

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from _mocap_data import real
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from _mocap_data import real
 from planner.errors import InputError
 from planner.io import bvh as bvh_io
 from planner.mocap import check_channel, read_raw, read_recording
