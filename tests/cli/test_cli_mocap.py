@@ -1,0 +1,255 @@
+"""``planner mocap list`` and ``planner mocap import``: real recordings end to end (skipped
+when the data folder is absent), files written here, and the errors."""
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from numpy.testing import assert_allclose
+
+from planner.cli import main
+from planner.mocap import fill_gaps, lowpass, read_recording
+from planner.primitives import load_library
+from planner.primitives.fit import fit_recording
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = Path(os.environ.get("PLANNER_DATA", ROOT.parent / "shared" / "data")) / "mocap"
+RATE = 100.0
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def real(relative):
+    path = DATA / relative
+    if not path.is_file():
+        pytest.skip(f"real data absent: {path}")
+    return path
+
+
+def write_trc(path, markers, data, rate=RATE):
+    """A TRC file in mm (data (N, 3·markers) in mm; NaN → empty cell)."""
+    names = "\t".join(f"{m}\t\t" for m in markers)
+    axes = "\t".join(f"X{i + 1}\tY{i + 1}\tZ{i + 1}" for i in range(len(markers)))
+    n = data.shape[0]
+    lines = [f"PathFileType\t4\t(X/Y/Z)\t{path.name}",
+             "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits",
+             f"{rate:g}\t{rate:g}\t{n}\t{len(markers)}\tmm",
+             f"Frame#\tTime\t{names}", f"\t\t{axes}", ""]
+    for k, row in enumerate(data):
+        cells = ["" if np.isnan(v) else f"{v:.6f}" for v in row]
+        lines.append(f"{k + 1}\t{k / rate:.5f}\t" + "\t".join(cells))
+    path.write_text("\n".join(lines) + "\n")
+
+
+def two_stroke_trc(path, gap=None):
+    """A hand making two minimum-jerk strokes (pause between), a still thorax marker and
+    an all-zero marker, y up as in OpenSim; positions in mm."""
+    t = np.arange(300) / RATE
+    s1 = np.clip((t - 0.2) / 1.0, 0, 1)
+    s2 = np.clip((t - 1.7) / 0.8, 0, 1)
+    mj = lambda s: 10 * s**3 - 15 * s**4 + 6 * s**5   # noqa: E731
+    hand = (np.outer(mj(s1), [300.0, 100.0, 0.0]) + np.outer(mj(s2), [-150.0, 50.0, 200.0])
+            + [100.0, 1000.0, 50.0])
+    thorax = np.tile([0.0, 1300.0, 0.0], (t.size, 1))
+    zero = np.zeros_like(hand)
+    if gap is not None:
+        hand[gap[0]:gap[1]] = np.nan
+    write_trc(path, ["hand", "thorax", "zero"], np.hstack([hand, thorax, zero]))
+    return t, hand
+
+
+def test_help_lists_the_group():
+    result = run("--help")
+    assert result.exit_code == 0 and "mocap" in result.output
+    result = run("mocap", "--help")
+    assert "list" in result.output and "import" in result.output
+
+
+def test_list_a_written_file(tmp_path):
+    path = tmp_path / "arm.trc"
+    two_stroke_trc(path, gap=(100, 105))
+    result = run("mocap", "list", path)
+    assert result.exit_code == 0, result.output
+    out = result.output
+    assert "3 markers, 100 Hz, 300 frames, 2.99 s" in out
+    assert "units: mm; up axis: y" in out
+    lines = {line.split()[0]: line for line in out.splitlines()[1:] if line.startswith("  ")}
+    assert lines["hand"].split()[1:5] == ["98.3%", "1", "1", "0.05"]
+    assert "all zeros" in lines["zero"]
+
+
+@pytest.mark.parametrize("relative, args, text", [
+    ("c3d/ktk__kinematics_racing_propulsion.c3d", [],
+     ["41 markers, 69.9926 Hz, 700 frames", "up axis: not stated (pass --up)",
+      "no valid sample"]),
+    ("c3d/ezc3d-testFiles__read_NOTworking2.c3d", [], ["POINT:DATA_START is 0",
+                                                       "units: mm; up axis: z"]),
+    ("bvh/bvh11__131_01.bvh", [], ["38 joints", "units: not stated (pass --units)"]),
+    ("bvh/bvh11__131_01.bvh", ["--units", "cmu"], ["units: cmu; up axis: y"]),
+])
+def test_list_real_files(relative, args, text):
+    result = run("mocap", "list", real(relative), *args)
+    assert result.exit_code == 0, result.output
+    for piece in text:
+        assert piece in result.output
+
+
+def test_import_splits_two_strokes_and_meets_the_tolerance(tmp_path):
+    path = tmp_path / "arm.trc"
+    t, hand = two_stroke_trc(path, gap=(60, 64))
+    lib = tmp_path / "lib"
+    result = run("mocap", "import", path, "--marker", "hand", "--out", lib, "--split", "auto",
+                 "--cutoff", "0", "--tolerance", "0.001", "--name", "stroke")
+    assert result.exit_code == 0, result.output
+    assert "filled 1 gap(s)" in result.output
+    library = load_library(lib)
+    assert list(library) == ["stroke_1", "stroke_2"]
+    rec = read_recording(path)
+    x = rec.channels["hand"]
+    first, second = library.values()
+    assert first.source.end == second.source.start          # cut in the pause
+    assert 1.2 <= first.source.end <= 1.7
+    for prim in library.values():
+        src = prim.source
+        assert (src.kind, src.channel, src.rate, src.filter, src.cutoff) == (
+            "mocap", "hand", 100.0, None, None)
+        assert src.file == str(path) and prim.frame == "recording"
+        keep = (rec.times >= src.start - 1e-9) & (rec.times <= src.end + 1e-9)
+        seen = keep & ~np.isnan(x[:, 0])
+        fitted = prim.trajectory().eval(rec.times[seen] - src.start)
+        assert np.max(np.linalg.norm(fitted - x[seen], axis=1)) <= 0.001 + 1e-12
+        assert src.max_error <= src.tolerance == 0.001 and not src.capped
+    # the summary line of each primitive
+    assert "stroke_1" in result.output and "capped" in result.output
+
+
+def test_import_equals_the_library_call(tmp_path):
+    path = tmp_path / "arm.trc"
+    two_stroke_trc(path)
+    lib = tmp_path / "lib"
+    result = run("mocap", "import", path, "--marker", "hand", "--out", lib, "--start", "0.5",
+                 "--end", "2.0", "--cutoff", "8", "--reference", "thorax")
+    assert result.exit_code == 0, result.output
+    prim = load_library(lib)["hand"]
+    rec = read_recording(path)
+    x = rec.channels["hand"] - rec.channels["thorax"]
+    filtered, spec = lowpass(fill_gaps(rec.times, x).samples, rec.rate, 8.0)
+    keep = (rec.times >= 0.5 - 1e-9) & (rec.times <= 2.0 + 1e-9)
+    direct = fit_recording(rec.times[keep], filtered[keep], name="hand").primitive
+    assert_allclose(prim.times, direct.times, rtol=0, atol=0)
+    assert_allclose(prim.points, direct.points, rtol=0, atol=0)
+    assert prim.source.filter == spec.description and prim.source.cutoff == 8.0
+    assert prim.source.channel == "hand-thorax"
+    assert (prim.source.start, prim.source.end) == (0.5, 2.0)
+
+
+def test_import_refuses_to_replace_without_force_and_plots(tmp_path):
+    path = tmp_path / "arm.trc"
+    two_stroke_trc(path)
+    lib = tmp_path / "lib"
+    args = ["mocap", "import", path, "--marker", "hand", "--out", lib, "--end", "1.5"]
+    assert run(*args).exit_code == 0
+    before = (lib / "hand.json").read_bytes()
+    result = run(*args[:-1], "1.4")
+    assert result.exit_code == 2
+    assert "already has a primitive of this name (use --force" in result.output
+    assert (lib / "hand.json").read_bytes() == before
+    result = run(*args[:-1], "1.4", "--force", "--plot")
+    assert result.exit_code == 0, result.output
+    assert load_library(lib)["hand"].source.end == 1.4
+    png = lib / "plots" / "hand.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    result = run(*args[:-1], "1.3", "--name", "other", "--plot")
+    assert result.exit_code == 0, result.output
+    assert sorted(load_library(lib)) == ["hand", "other"]   # added, the first one kept
+    result = run(*args[:-1], "1.3", "--name", "other", "--plot")
+    assert result.exit_code == 2
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--marker", "wrist"], "channel: no such channel (got 'wrist'); valid: hand, thorax"),
+    (["--marker", "zero"], "zero: the channel is all zeros"),
+    (["--marker", "hand", "--cutoff", "60"], "cutoff: must lie between 0 and the Nyquist"),
+    (["--marker", "hand", "--start", "1.0", "--end", "2.0"], "crosses a gap from 1.5 s"),
+    (["--marker", "hand", "--units", "m"], "the units given disagree"),
+])
+def test_import_errors_exit_2_and_name_the_problem(tmp_path, extra, message):
+    path = tmp_path / "arm.trc"
+    two_stroke_trc(path, gap=(150, 170))
+    result = run("mocap", "import", path, "--out", tmp_path / "lib", *extra)
+    assert result.exit_code == 2, result.output
+    assert message in result.output
+    assert not (tmp_path / "lib").exists()
+
+
+# file, marker, options, window (s)
+REAL = [
+    ("c3d/pyomeca__markers_analogs.c3d", "Daphnee:INDEX", [], (0.5, 3.5)),
+    ("c3d/ktk__kinematics_tennis_serve.c3d", "Derrick:RFIN", ["--up", "z"], (2.0, 5.0)),
+    ("c3d/ktk__kinematics_racing_propulsion.c3d", "GloveR1", ["--up", "y"], (0.0, 3.0)),
+    ("c3d/ezc3d-testFiles__read_NOTworking2.c3d", "RPALA1", [], (5.0, 10.0)),
+    ("csv/ktk__kinematics_tennis_serve.csv", "RFIN", ["--units", "m", "--up", "z"],
+     (2.0, 5.0)),
+    ("trc/rmr-solver__FLX01.trc", "EpL", [], (0.0, 7.93)),
+    ("trc/rmr-solver__ABD01.trc", "EpL", [], (0.0, 5.0)),
+    ("bvh/bvh11__131_01.bvh", "RFingers", ["--units", "cmu"], (2.0, 5.0)),
+    ("bvh/bvh11__131_03.bvh", "RFingers", ["--units", "cmu"], (2.0, 5.0)),
+    ("bvh/webxr-playground__60_10_scaled.bvh", "rHand", ["--units", "m"], (0.03, 2.5)),
+]
+
+
+@pytest.mark.parametrize("relative, marker, options, window", REAL,
+                         ids=[r[0].split("/")[1] for r in REAL])
+def test_real_recording_imports_and_meets_its_tolerance(tmp_path, relative, marker, options,
+                                                        window):
+    """Unfiltered import (so the fit's samples are the raw ones): the saved primitive is
+    within its tolerance of every raw sample of its range."""
+    path = real(relative)
+    lib = tmp_path / "lib"
+    result = run("mocap", "import", path, "--marker", marker, "--out", lib, "--cutoff", "0",
+                 "--start", window[0], "--end", window[1], "--max-via-points", "200",
+                 *options)
+    assert result.exit_code == 0, result.output
+    (prim,) = load_library(lib).values()
+    src = prim.source
+    assert not src.capped and src.max_error <= src.tolerance
+    kwargs = dict(zip(options[::2], options[1::2], strict=True))
+    rec = read_recording(path, units=kwargs.get("--units"), up=kwargs.get("--up"))
+    x = rec.channels[marker]
+    keep = (rec.times >= src.start - 1e-9) & (rec.times <= src.end + 1e-9)
+    assert keep.sum() >= 0.99 * (window[1] - window[0]) * rec.rate
+    seen = keep & ~np.isnan(x[:, 0])
+    fitted = prim.trajectory().eval(rec.times[seen] - src.start)
+    error = np.linalg.norm(fitted - x[seen], axis=1)
+    assert np.max(error) <= src.tolerance * (1 + 1e-9)
+    assert src.rate == pytest.approx(rec.rate) and src.channel == marker
+
+
+def test_real_filtered_auto_split_import(tmp_path):
+    """Default filter (6 Hz) and --split auto on the tennis serves: several primitives,
+    each within tolerance of the filtered samples and, by the triangle inequality, of the
+    raw ones within tolerance + the filter's deviation."""
+    path = real("c3d/ktk__kinematics_tennis_serve.c3d")
+    lib = tmp_path / "lib"
+    result = run("mocap", "import", path, "--marker", "Derrick:RFIN", "--up", "z", "--out",
+                 lib, "--split", "auto", "--start", "0", "--end", "9")
+    assert result.exit_code == 0, result.output
+    library = load_library(lib)
+    assert len(library) >= 4
+    rec = read_recording(path, up="z")
+    x = rec.channels["Derrick:RFIN"]
+    filtered, _ = lowpass(x, rec.rate, 6.0)
+    deviation = np.linalg.norm(filtered - x, axis=1)
+    for prim in library.values():
+        src = prim.source
+        assert src.cutoff == 6.0 and "zero-phase" in src.filter
+        keep = (rec.times >= src.start - 1e-9) & (rec.times <= src.end + 1e-9)
+        t = rec.times[keep] - src.start
+        fitted = prim.trajectory().eval(t)
+        assert np.max(np.linalg.norm(fitted - filtered[keep], axis=1)) <= src.tolerance + 1e-9
+        assert np.all(np.linalg.norm(fitted - x[keep], axis=1)
+                      <= src.tolerance + deviation[keep] + 1e-9)
