@@ -51,6 +51,16 @@ def _cell_value(cell: str, name: str, source: str) -> float:
     return value
 
 
+def _fast_row(cells) -> np.ndarray | None:
+    """The row as floats (empty cells NaN), or None when a cell is not a finite number
+    or NaN (the slow path then names it)."""
+    try:
+        values = np.array([c if c.strip() else "nan" for c in cells], dtype=float)
+    except ValueError:
+        return None
+    return None if np.isinf(values).any() else values
+
+
 def read_raw(path) -> RawRecording:
     """Reads a marker CSV (either layout) in its own units and axes."""
     path = str(path)
@@ -128,13 +138,16 @@ def _read_vicon(path: str, rows: list, start: int) -> RawRecording:
         source = f"{path}:{k + 1}"
         if len(row) > width and any(c.strip() for c in row[width:]):
             raise InputError(f"expected {width} values, found {len(row)}", source=source)
-        values = [_cell_value(row[0] if row else "", "Frame", source),
-                  _cell_value(row[1] if len(row) > 1 else "", "Sub Frame", source)]
+        cells = (list(row) + [""] * width)[:width]
+        values = _fast_row(cells)
+        if values is None:   # something is wrong: find and name it
+            values = [_cell_value(cells[0], "Frame", source),
+                      _cell_value(cells[1], "Sub Frame", source)]
+            for col in range(2, width):
+                name = f"{names[(col - 2) // 3]}.{'XYZ'[(col - 2) % 3]}"
+                values.append(_cell_value(cells[col], name, source))
         if np.isnan(values[0]):
             raise InputError("missing frame number", source=source)
-        for col in range(2, width):
-            name = f"{names[(col - 2) // 3]}.{'XYZ'[(col - 2) % 3]}"
-            values.append(_cell_value(row[col] if col < len(row) else "", name, source))
         data.append(values)
         line_numbers.append(k + 1)
     if len(data) < 2:
@@ -182,7 +195,9 @@ def _read_columns(path: str, rows: list, first: int) -> RawRecording:
         source = f"{path}:{k + 1}"
         if len(row) != width:
             raise InputError(f"expected {width} values, found {len(row)}", source=source)
-        values = [_cell_value(cell, header[c], source) for c, cell in enumerate(row)]
+        values = _fast_row(row)
+        if values is None:   # something is wrong: find and name it
+            values = [_cell_value(cell, header[c], source) for c, cell in enumerate(row)]
         if np.isnan(values[0]):
             raise InputError("missing time", name=header[0], source=source)
         data.append(values)
