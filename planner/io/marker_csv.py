@@ -115,7 +115,7 @@ def _read_vicon(path: str, rows: list, start: int) -> RawRecording:
     for col in range(2, width, 3):
         name = names_row[col].strip() if col < len(names_row) else ""
         if not name:
-            raise InputError("a marker name is missing", index=col + 1,
+            raise InputError("a marker name is missing", name="column", index=col + 1,
                              source=f"{path}:{start + 3}")
         if [c.strip().upper() for c in axes_row[col:col + 3]] != ["X", "Y", "Z"]:
             raise InputError("expected X,Y,Z under each marker", name=name,
@@ -175,7 +175,7 @@ def _read_columns(path: str, rows: list, first: int) -> RawRecording:
     for col, name in enumerate(header[1:], start=1):
         match = _COLUMN.match(name)
         if not match:
-            raise InputError("expected a column named NAME[0..3]", index=col + 1,
+            raise InputError("expected a column named NAME[0..3]", name="column", index=col + 1,
                              value=name, source=f"{path}:{first + 1}")
         marker, axis = match.group(1), int(match.group(2))
         if axis in markers.setdefault(marker, {}):

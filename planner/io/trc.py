@@ -81,7 +81,7 @@ def read_raw(path) -> RawRecording:
         name = names_row[col].strip()
         if not name:
             if any(c.strip() for c in names_row[col:]):
-                raise InputError("a marker name is missing", index=col + 1,
+                raise InputError("a marker name is missing", name="column", index=col + 1,
                                  source=f"{path}:4")
             break
         names.append(name)
@@ -112,7 +112,7 @@ def read_raw(path) -> RawRecording:
             cell = cell.strip()
             if not cell:
                 if col < 2:
-                    raise InputError("missing frame number or time", index=col + 1,
+                    raise InputError("missing frame number or time", name="column", index=col + 1,
                                      source=f"{path}:{lineno}")
                 continue
             try:
