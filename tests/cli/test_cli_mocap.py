@@ -176,6 +176,8 @@ def test_import_refuses_to_replace_without_force_and_plots(tmp_path):
     (["--marker", "hand", "--cutoff", "60"], "cutoff: must lie between 0 and the Nyquist"),
     (["--marker", "hand", "--start", "1.0", "--end", "2.0"], "crosses a gap from 1.5 s"),
     (["--marker", "hand", "--units", "m"], "the units given disagree"),
+    (["--marker", "hand", "--cutoff", "-1"], "--cutoff: must be a frequency in Hz, or 0"),
+    (["--marker", "hand", "--end", "0.2"], "no segment left to fit"),
 ])
 def test_import_errors_exit_2_and_name_the_problem(tmp_path, extra, message):
     path = tmp_path / "arm.trc"
@@ -253,3 +255,17 @@ def test_real_filtered_auto_split_import(tmp_path):
         assert np.max(np.linalg.norm(fitted - filtered[keep], axis=1)) <= src.tolerance + 1e-9
         assert np.all(np.linalg.norm(fitted - x[keep], axis=1)
                       <= src.tolerance + deviation[keep] + 1e-9)
+
+
+def test_import_refuses_to_overwrite_a_plot(tmp_path):
+    path = tmp_path / "arm.trc"
+    two_stroke_trc(path)
+    plots = tmp_path / "lib" / "plots"
+    plots.mkdir(parents=True)
+    (plots / "fresh.png").write_bytes(b"keep")
+    result = run("mocap", "import", path, "--marker", "hand", "--out", tmp_path / "lib",
+                 "--name", "fresh", "--plot", "--end", "1.5")
+    assert result.exit_code == 2
+    assert "a plot of this name exists (use --force" in result.output
+    assert (plots / "fresh.png").read_bytes() == b"keep"
+    assert not (tmp_path / "lib" / "library.json").exists()
