@@ -228,8 +228,14 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
     channel = marker if reference is None else f"{marker}-{reference}"
     results = []
     jobs = list(zip(names, segments, strict=True))
+    terminal = sys.stderr.isatty()
+    progress = None
+    if terminal and len(jobs) == 1:
+        def progress(i, max_error):
+            click.echo(f"\rfitting: {i} iterations, max error {max_error * 1e3:.2f} mm ",
+                       nl=False, err=True)
     with contextlib.ExitStack() as stack:
-        if sys.stderr.isatty() and len(jobs) > 1:
+        if terminal and len(jobs) > 1:
             jobs = stack.enter_context(click.progressbar(jobs, label="fitting",
                                                          file=sys.stderr))
         for name, (a, b) in jobs:
@@ -237,10 +243,13 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
                             start=float(t[a]), end=float(t[b - 1]), rate=rec.rate,
                             filter=filter_text, cutoff=cutoff_value)
             fit = fit_recording(t[a:b], samples[a:b], name=name, tolerance=tolerance,
-                                max_via_points=max_via_points, source=source)
+                                max_via_points=max_via_points, source=source,
+                                progress=progress)
             described = f"{channel} from {Path(file).name}, {t[a]:.3f}–{t[b - 1]:.3f} s"
             results.append((fit.primitive.replace(description=described), fit, a, b))
 
+    if progress is not None:
+        click.echo("", err=True)
     library = dict(existing)
     for prim, _, _, _ in results:
         library[prim.name] = prim
