@@ -116,6 +116,9 @@ def list_command(file, units, up, max_gap):
               help="Low-pass cut-off, Hz (zero-phase Butterworth, order 4); 0: no filter.")
 @click.option("--max-gap", type=float, default=0.1, show_default=True,
               help="Longest gap filled by a spline, s; longer gaps split the channel.")
+@click.option("--max-speed", type=float, default=None,
+              help="Treat both samples of any step faster than this (m/s) as a gap "
+                   "(glitches, marker swaps, pose jumps).")
 @click.option("--reference", default=None,
               help="Subtract this marker (motion relative to it, e.g. a thorax marker).")
 @_units_option
@@ -128,8 +131,8 @@ def list_command(file, units, up, max_gap):
               help="Primitive name, or prefix of the numbered names (default: the marker).")
 @handle_errors
 def import_command(file, marker, out, start, end, split, min_duration, threshold,
-                   tolerance, max_via_points, cutoff, max_gap, reference, units, up, plot,
-                   force, prefix):
+                   tolerance, max_via_points, cutoff, max_gap, max_speed, reference, units,
+                   up, plot, force, prefix):
     """Fit FILE's MARKER trajectory with minimum-jerk primitives and add them to LIBDIR."""
     import re
 
@@ -138,6 +141,7 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
     from planner.errors import InputError
     from planner.mocap import (
         check_channel,
+        despike,
         fill_gaps,
         lowpass,
         read_recording,
@@ -154,6 +158,11 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
         r = check_channel(rec.channel(reference), reference, source=file)
         x = relative_to(x, r, name=marker, reference_name=reference)
     t = rec.times
+    if max_speed is not None:
+        before = int(np.isnan(x[:, 0]).sum())
+        x = despike(t, x, max_speed, name=marker)
+        click.echo(f"{marker}: {int(np.isnan(x[:, 0]).sum()) - before} sample(s) beside steps "
+                   f"faster than {max_speed:g} m/s treated as gaps")
     gaps = fill_gaps(t, x, max_gap=max_gap, name=marker, source=file)
     if cutoff < 0:
         raise InputError("must be a frequency in Hz, or 0 for no filter", name="--cutoff",

@@ -6,12 +6,20 @@ segmentation into primitives (§4.1, §7.2 of the seed).
     >>> rec = read_recording("arm.c3d")                  # metres, z up
     >>> rec.rate, rec.times, rec.channels["RFIN"]        # Hz, (N,) s, (N, 3) m
 
-Public API: `Recording`, `read_recording`, `fill_gaps`, `check_channel`, `relative_to`,
-`lowpass`, `segment_at_speed_minima`, `segments_from_ranges`.
+Public API: `Recording`, `read_recording`, `despike`, `fill_gaps`, `check_channel`,
+`relative_to`, `lowpass`, `segment_at_speed_minima`, `segments_from_ranges`.
 """
 
 from planner.mocap.filtering import LowPass, lowpass
-from planner.mocap.gaps import Gap, GapFill, check_channel, fill_gaps, find_gaps, relative_to
+from planner.mocap.gaps import (
+    Gap,
+    GapFill,
+    check_channel,
+    despike,
+    fill_gaps,
+    find_gaps,
+    relative_to,
+)
 from planner.mocap.recording import Recording, read_raw, read_recording
 from planner.mocap.segmentation import (
     Segment,
@@ -21,5 +29,5 @@ from planner.mocap.segmentation import (
 )
 
 __all__ = ["Gap", "GapFill", "LowPass", "Recording", "Segment", "check_channel",
-           "fill_gaps", "find_gaps", "lowpass", "read_raw", "read_recording",
+           "despike", "fill_gaps", "find_gaps", "lowpass", "read_raw", "read_recording",
            "relative_to", "segment_at_speed_minima", "segments_from_ranges", "speed"]

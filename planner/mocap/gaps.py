@@ -162,6 +162,29 @@ def fill_gaps(times, samples, *, max_gap: float = MAX_GAP, context: int | None =
                    max_gap=float(max_gap))
 
 
+def despike(times, samples, max_speed: float, *, name: str = "samples") -> np.ndarray:
+    """Marks as gaps (NaN) both samples of every step faster than ``max_speed``.
+
+    A marker swap, a reconstruction glitch or a pose jump shows as a step that no hand
+    makes in one frame; the samples on either side of it become a gap, which
+    `fill_gaps` then fills (if short) or splits at. ``max_speed`` is in the samples'
+    unit per second (m/s for a `Recording`). Returns a new (N, 3) array.
+    """
+    t = float_array(times, "times")
+    x = _samples(samples, name)
+    if t.shape != (x.shape[0],) or np.any(np.diff(t) <= 0):
+        raise InputError("must be increasing, one time per sample", name="times",
+                         value=t.shape)
+    if not np.isfinite(max_speed) or max_speed <= 0:
+        raise InputError("must be a positive speed", name="max_speed", value=max_speed)
+    step = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(t)
+    fast = step > max_speed            # NaN steps compare False
+    out = x.copy()
+    out[:-1][fast] = np.nan
+    out[1:][fast] = np.nan
+    return out
+
+
 def relative_to(samples, reference, *, name: str = "samples",
                 reference_name: str = "reference") -> np.ndarray:
     """Motion relative to a reference marker: ``samples − reference`` per frame (a

@@ -269,3 +269,23 @@ def test_import_refuses_to_overwrite_a_plot(tmp_path):
     assert "a plot of this name exists (use --force" in result.output
     assert (plots / "fresh.png").read_bytes() == b"keep"
     assert not (tmp_path / "lib" / "library.json").exists()
+
+
+def test_max_speed_option_removes_glitches(tmp_path):
+    path = tmp_path / "arm.trc"
+    t, hand = two_stroke_trc(path)
+    text = path.read_text().split("\n")
+    cells = text[6 + 80].split("\t")
+    cells[2] = f"{float(cells[2]) + 300:.6f}"        # frame 80: 30 cm off in x
+    text[6 + 80] = "\t".join(cells)
+    path.write_text("\n".join(text))
+    lib = tmp_path / "lib"
+    result = run("mocap", "import", path, "--marker", "hand", "--out", lib, "--cutoff", "0",
+                 "--max-speed", "5", "--tolerance", "0.001")
+    assert result.exit_code == 0, result.output
+    assert "3 sample(s) beside steps faster than 5 m/s treated as gaps" in result.output
+    assert "filled 1 gap(s)" in result.output
+    prim = load_library(lib)["hand"]
+    fitted = prim.trajectory().eval(t)
+    truth = hand @ np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]]).T / 1000   # y up → z up
+    assert np.linalg.norm(fitted[80] - truth[80]) < 0.003

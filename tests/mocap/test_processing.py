@@ -10,6 +10,7 @@ from scipy.special import erf
 from planner.errors import InputError
 from planner.mocap import (
     check_channel,
+    despike,
     fill_gaps,
     find_gaps,
     lowpass,
@@ -216,3 +217,40 @@ def test_segments_from_ranges_and_gaps():
         segments_from_ranges(t, [(2.0, 5.0)])
     with pytest.raises(InputError, match="end > start"):
         segments_from_ranges(t, [(1.0, 1.0)])
+
+
+def test_despike_turns_single_frame_glitches_into_filled_gaps():
+    t = np.arange(200) / RATE
+    truth = smooth(t)
+    x = truth.copy()
+    x[70] += [0.2, 0.0, 0.0]          # one frame 20 cm off: 20 m/s in and out
+    x[120:] += [0.0, 0.0, 0.15]       # a jump that stays (a re-labelled marker)
+    out = despike(t, x, 5.0)
+    assert np.isnan(out[69:72]).all()             # both sides of both fast steps
+    assert np.isnan(out[119:121]).all()
+    assert np.isfinite(out[:69]).all() and np.isfinite(out[72:119]).all()
+    assert np.isfinite(out[121:]).all()
+    filled = fill_gaps(t, out).samples
+    assert_allclose(filled[69:72], truth[69:72], atol=1e-4)
+    assert_allclose(despike(t, truth, 5.0), truth)                # a real motion is kept
+    for bad in (0.0, -1.0, np.nan):
+        with pytest.raises(InputError, match="max_speed"):
+            despike(t, x, bad)
+    with pytest.raises(InputError, match="times"):
+        despike(t[::-1], x, 5.0)
+
+
+def test_despike_the_glitches_of_the_rescaled_cmu_file():
+    """60_10_scaled.bvh: a pose jump in frames 0–3 and single-frame glitches near frames
+    316 and 360 (the hand jumps at > 10 m/s there)."""
+    rec = read_recording(real("bvh/webxr-playground__60_10_scaled.bvh"), units="m")
+    x = rec.channels["rHand"]
+    out = despike(rec.times, x, 8.0)
+    missing = np.flatnonzero(np.isnan(out[:, 0]))
+    assert {0, 1, 2, 3, 316, 317, 360, 361} <= set(missing)
+    assert missing.size < 20
+    result = fill_gaps(rec.times, out)
+    assert result.pieces[0][0] == 4                  # the pose jump is cut off
+    assert len(result.pieces) == 1                   # the glitches are filled
+    step = np.linalg.norm(np.diff(result.samples[4:], axis=0), axis=1) * rec.rate
+    assert np.max(step) < 8.0
