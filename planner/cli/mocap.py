@@ -134,83 +134,31 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
                    tolerance, max_via_points, cutoff, max_gap, max_speed, reference, units,
                    up, plot, force, prefix):
     """Fit FILE's MARKER trajectory with minimum-jerk primitives and add them to LIBDIR."""
-    import re
-
-    import numpy as np
-
     from planner.errors import InputError
-    from planner.mocap import (
-        check_channel,
-        despike,
-        fill_gaps,
-        lowpass,
-        read_recording,
-        relative_to,
-        segment_at_speed_minima,
-        segments_from_ranges,
-    )
-    from planner.primitives import Source, load_library, save_library
-    from planner.primitives.fit import fit_recording
+    from planner.mocap import read_recording
+    from planner.mocap.pipeline import cut, fit_span, names_for, prepare
+    from planner.primitives import load_library, save_library
 
     rec = read_recording(file, units=units, up=up)
-    x = check_channel(rec.channel(marker), marker, source=file)
-    if reference is not None:
-        r = check_channel(rec.channel(reference), reference, source=file)
-        x = relative_to(x, r, name=marker, reference_name=reference)
-    t = rec.times
+    prepared = prepare(rec, marker, reference=reference, max_speed=max_speed,
+                       max_gap=max_gap, cutoff=cutoff)
+    gaps = prepared.gaps
     if max_speed is not None:
-        before = int(np.isnan(x[:, 0]).sum())
-        x = despike(t, x, max_speed, name=marker)
-        click.echo(f"{marker}: {int(np.isnan(x[:, 0]).sum()) - before} sample(s) beside steps "
-                   f"faster than {max_speed:g} m/s treated as gaps")
-    gaps = fill_gaps(t, x, max_gap=max_gap, name=marker, source=file)
-    if cutoff < 0:
-        raise InputError("must be a frequency in Hz, or 0 for no filter", name="--cutoff",
-                         value=cutoff)
-    if cutoff > 0:
-        samples, spec = lowpass(gaps.samples, rec.rate, cutoff, name=marker)
-        filter_text, cutoff_value = spec.description, spec.cutoff
-    else:
-        samples, filter_text, cutoff_value = np.array(gaps.samples), None, None
+        click.echo(f"{marker}: {prepared.despiked} sample(s) beside steps faster than "
+                   f"{max_speed:g} m/s treated as gaps")
     if gaps.filled:
         click.echo(f"{marker}: filled {len(gaps.filled)} gap(s) of at most {max_gap:g} s "
                    "by a cubic spline")
     if gaps.unfilled:
         click.echo(f"{marker}: {len(gaps.unfilled)} gap(s) longer than {max_gap:g} s or at "
                    f"an end; the channel is split into {len(gaps.pieces)} piece(s)")
-
-    # Segments: the given range, else the pieces left by long gaps; split further on pauses.
-    if start is not None or end is not None:
-        lo = t[0] if start is None else start
-        hi = t[-1] if end is None else end
-        pieces = segments_from_ranges(t, [(lo, hi)], pieces=gaps.pieces)
-        pieces = [(p.start, p.stop) for p in pieces]
-    else:
-        pieces = list(gaps.pieces)
-    segments = []
-    for a, b in pieces:
-        if t[b - 1] - t[a] < min_duration:
-            click.echo(f"{marker}: skipped {t[a]:.3f}–{t[b - 1]:.3f} s (shorter than "
-                       f"{min_duration:g} s between gaps)")
-            continue
-        if split == "auto":
-            for seg in segment_at_speed_minima(t[a:b], samples[a:b],
-                                               min_duration=min_duration,
-                                               threshold=threshold):
-                segments.append((a + seg.start, a + seg.stop))
-        else:
-            segments.append((a, b))
-    if not segments:
-        raise InputError("no segment left to fit (gaps too long or range too short)",
-                         name="--marker", value=marker, source=file)
-
-    base = prefix if prefix is not None else re.sub(r"[^A-Za-z0-9_.-]", "_", marker)
-    base = base.lstrip(".") or "mocap"
-    if len(segments) == 1:
-        names = [base]
-    else:
-        digits = len(str(len(segments)))
-        names = [f"{base}_{k + 1:0{digits}d}" for k in range(len(segments))]
+    t = rec.times
+    segments, skipped = cut(rec, prepared, start=start, end=end, split=split,
+                            min_duration=min_duration, threshold=threshold)
+    for a, b in skipped:
+        click.echo(f"{marker}: skipped {t[a]:.3f}–{t[b - 1]:.3f} s (shorter than "
+                   f"{min_duration:g} s between gaps)")
+    names = names_for(marker if prefix is None else prefix, len(segments))
 
     out_path = Path(out)
     existing = {}
@@ -234,7 +182,6 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
             raise InputError("a plot of this name exists (use --force to replace it)",
                              name="--plot", value=taken[0], source=str(plot_dir))
 
-    channel = marker if reference is None else f"{marker}-{reference}"
     results = []
     jobs = list(zip(names, segments, strict=True))
     terminal = sys.stderr.isatty()
@@ -248,15 +195,9 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
             jobs = stack.enter_context(click.progressbar(jobs, label="fitting",
                                                          file=sys.stderr))
         for name, (a, b) in jobs:
-            source = Source(kind="mocap", file=str(file), channel=channel,
-                            start=float(t[a]), end=float(t[b - 1]), rate=rec.rate,
-                            filter=filter_text, cutoff=cutoff_value)
-            fit = fit_recording(t[a:b], samples[a:b], name=name, tolerance=tolerance,
-                                max_via_points=max_via_points, source=source,
-                                progress=progress)
-            described = f"{channel} from {Path(file).name}, {t[a]:.3f}–{t[b - 1]:.3f} s"
-            results.append((fit.primitive.replace(description=described), fit, a, b))
-
+            fit = fit_span(rec, prepared, (a, b), name, tolerance=tolerance,
+                           max_via_points=max_via_points, progress=progress)
+            results.append((fit.primitive, fit, a, b))
     if progress is not None:
         click.echo("", err=True)
     library = dict(existing)
@@ -266,7 +207,8 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
     if plot:
         plot_dir.mkdir(parents=True, exist_ok=True)
         for prim, fit, a, b in results:
-            _plot(plot_dir / f"{prim.name}.png", t[a:b], x[a:b], samples[a:b], prim, fit)
+            _plot(plot_dir / f"{prim.name}.png", t[a:b], prepared.raw[a:b],
+                  prepared.samples[a:b], prim, fit)
 
     click.echo(f"{file}: {marker} → {len(results)} primitive(s) in {out_path}")
     header = (f"{'primitive':<24} {'duration':>9} {'via':>4} {'rms mm':>7} {'max mm':>7} "

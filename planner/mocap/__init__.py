@@ -7,7 +7,8 @@ segmentation into primitives (§4.1, §7.2 of the seed).
     >>> rec.rate, rec.times, rec.channels["RFIN"]        # Hz, (N,) s, (N, 3) m
 
 Public API: `Recording`, `read_recording`, `despike`, `fill_gaps`, `check_channel`,
-`relative_to`, `lowpass`, `segment_at_speed_minima`, `segments_from_ranges`.
+`relative_to`, `lowpass`, `segment_at_speed_minima`, `segments_from_ranges`; the import pipeline
+(no file I/O) in `planner.mocap.pipeline`: `prepare`, `cut`, `fit_span`.
 """
 
 from planner.mocap.filtering import LowPass, lowpass

@@ -176,7 +176,7 @@ def test_import_refuses_to_replace_without_force_and_plots(tmp_path):
     (["--marker", "hand", "--cutoff", "60"], "cutoff: must lie between 0 and the Nyquist"),
     (["--marker", "hand", "--start", "1.0", "--end", "2.0"], "crosses a gap from 1.5 s"),
     (["--marker", "hand", "--units", "m"], "the units given disagree"),
-    (["--marker", "hand", "--cutoff", "-1"], "--cutoff: must be a frequency in Hz, or 0"),
+    (["--marker", "hand", "--cutoff", "-1"], "cutoff: must be a frequency in Hz, or 0"),
     (["--marker", "hand", "--end", "0.2"], "no segment left to fit"),
 ])
 def test_import_errors_exit_2_and_name_the_problem(tmp_path, extra, message):

@@ -1,0 +1,61 @@
+"""The import pipeline without files: prepare → cut → fit_span."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from planner.errors import InputError
+from planner.mocap import Recording
+from planner.mocap.pipeline import cut, fit_span, names_for, prepare
+
+RATE = 100.0
+
+
+def recording():
+    t = np.arange(300) / RATE
+    s1 = np.clip((t - 0.2) / 1.0, 0, 1)
+    s2 = np.clip((t - 1.7) / 0.8, 0, 1)
+    mj = lambda s: 10 * s**3 - 15 * s**4 + 6 * s**5   # noqa: E731
+    hand = np.outer(mj(s1), [0.3, 0.1, 0.0]) + np.outer(mj(s2), [-0.15, 0.05, 0.2])
+    hand[40] += [0.3, 0, 0]                       # a glitch
+    hand[200:230] = np.nan                        # a long gap
+    thorax = np.tile([0.0, 0.0, 1.3], (t.size, 1))
+    return Recording(file="memory.trc", rate=RATE, times=t,
+                     channels={"hand": hand, "thorax": thorax})
+
+
+def test_prepare_cut_and_fit():
+    rec = recording()
+    prepared = prepare(rec, "hand", reference="thorax", max_speed=5.0, cutoff=10.0)
+    assert prepared.channel == "hand-thorax" and prepared.despiked == 3
+    assert prepared.filter.cutoff == 10.0
+    assert prepared.gaps.pieces == ((0, 200), (230, 300))
+    assert_allclose(prepared.raw[0], [0, 0, -1.3])
+    spans, skipped = cut(rec, prepared, split="auto")
+    assert skipped == [] and spans[0][0] == 0 and spans[-1] == (230, 300)
+    assert any(b == 200 for _, b in spans)        # the piece before the gap ends at it
+    spans_long, skipped = cut(rec, prepared, min_duration=0.8)
+    assert skipped == [(230, 300)] and spans_long == [(0, 200)]   # 0.69 s < 0.8 s
+    fit = fit_span(rec, prepared, spans[0], "h", tolerance=1e-3)
+    src = fit.primitive.source
+    assert (src.file, src.channel, src.start, src.rate) == ("memory.trc", "hand-thorax", 0.0,
+                                                           RATE)
+    assert src.max_error <= 1e-3
+    assert fit.primitive.description.startswith("hand-thorax from memory.trc, 0.000–")
+
+
+def test_cut_checks_and_names():
+    rec = recording()
+    prepared = prepare(rec, "hand", cutoff=None)
+    assert prepared.filter is None
+    with pytest.raises(InputError, match="split: unknown split"):
+        cut(rec, prepared, split="sometimes")
+    with pytest.raises(InputError, match="crosses a gap"):
+        cut(rec, prepared, start=1.5, end=2.5)
+    with pytest.raises(InputError, match="no segment left"):
+        cut(rec, prepared, end=0.2)
+    with pytest.raises(InputError, match="cutoff: must be a frequency"):
+        prepare(rec, "hand", cutoff=-2.0)
+    assert names_for("Sub:RFIN", 1) == ["Sub_RFIN"]
+    assert names_for(".x", 3) == ["x_1", "x_2", "x_3"]
+    assert names_for("a", 12)[0] == "a_01"
