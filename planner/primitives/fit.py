@@ -9,21 +9,39 @@ the reproduction and the samples is at most the tolerance (or the via-point cap 
 MJTF through given points always has a unique solution (§3.2), and a via point at every
 sample reproduces the samples exactly, so the loop ends.
 
-Then, optionally, the via times are re-optimized (MJTO, §3.3, started from the recorded
-times, total duration fixed); the refined times are kept only if the reproduction still
-meets the tolerance against the samples at their recorded times.
+Two steps of Wada & Kawato's method, on the sample grid (a via point's position is the
+recording at its time, so moving its time moves it along the recording):
 
-End conditions: by default the recording's own velocity and acceleration at its first and
-last samples, estimated by a least-squares cubic over a short window (`END_WINDOW` s, at
-least `END_MIN_SAMPLES` samples) at each end; ``ends="rest"`` imposes zero velocity and
-acceleration (for recordings cut at rest). Either way the via points include the two end
-samples, and the error guarantee is measured against every sample.
+- after each insertion the new via point and its two neighbours slide one sample at a
+  time while the sum of squared errors decreases (`_adjust`);
+- once the tolerance is met, each interior via point is removed in turn (its neighbours
+  slid again) and stays removed if the max error still meets the tolerance (`_prune`).
 
-Cost per iteration: the samples keep their segment and their six Hermite basis weights
-(`planner.mj._basis.HERMITE` in the local time of their segment); inserting a via point
-(found by bisection in the sorted via indices) recomputes only the weights of the samples
-of the split segment. The MJTF solve is the O(n) banded Cholesky of
-`planner.mj.fixed_times.solve_states`; evaluating the reproduction is one gather and a
+With these, a trajectory that *is* minimum jerk through via points at sample times gives
+back exactly those via points (tests/primitives/test_fit.py).
+
+Then, optionally, the via times are re-optimized (MJTO, §3.3, the Newton method started
+from the recorded times, total duration fixed); the refined times are kept only if the
+reproduction still meets the tolerance against the samples at their recorded times.
+MJTO minimizes jerk, not the distance to the recording, so for real recordings it is
+usually rejected; `FitResult.refinement` says what happened.
+
+End conditions: by default (``ends="recording"``) the recording's own velocity and
+acceleration at its first and last samples. While via points are added they are
+estimated by a least-squares cubic over `END_WINDOW` s at each end; once the tolerance is
+met they become the least-squares best for all the samples (kept only if the tolerance
+still holds), re-estimated at every solve of the pruning: the MJTF trajectory is linear
+in them, so their four unit responses are four extra right-hand sides of the same banded
+solve. (Fitting them from the start is unstable: with few via points the best end
+conditions are extreme and the farthest sample stays far.) ``ends="rest"`` imposes zero velocity
+and acceleration (for recordings cut at rest). Either way the via points include the two
+end samples, and the error guarantee is measured against every sample.
+
+Cost per solve: the samples keep their segment and their six Hermite basis weights
+(`planner.mj._basis.HERMITE` in the local time of their segment); inserting, moving or
+removing a via point (found by bisection in the sorted via indices) recomputes only the
+weights of the samples of the segments it touches. The MJTF solve is the O(n) banded
+Cholesky of `planner.mj.fixed_times`; evaluating the reproduction is one gather and a
 6-term sum per sample. Pure numerics: no file I/O.
 
 Units: times in seconds, positions in metres, errors in metres (Euclidean distances).
@@ -48,8 +66,19 @@ from planner.primitives.primitive import Primitive, Source, _valid_name
 MIN_TOLERANCE = 2e-3
 #: Default tolerance as a fraction of the motion's extent (its bounding box's largest side).
 EXTENT_FRACTION = 0.01
-#: Largest number of one-sample moves of a via point after each insertion.
+#: Window over which the end velocity and acceleration are first estimated, seconds.
+END_WINDOW = 0.15
+#: Fewest samples in that window (when the recording has them).
+END_MIN_SAMPLES = 6
+#: Via points either side of a trial move whose samples score it: the influence of a via
+#: point on a quintic spline decays by about 0.43 per knot (to ~3 % beyond 4). Wider
+#: windows were slower and no better in tools/bench_fit.py and the planted-via tests.
+WINDOW = 4
+#: Most one-sample moves of one via point per slide (`_adjust`).
 MAX_SLIDE = 20
+#: Pruning slides the neighbours of a removed via point only when the removal alone
+#: leaves the max error within this multiple of the tolerance.
+RESCUE = 10.0
 #: End-condition modes.
 ENDS = ("recording", "rest")
 
@@ -155,24 +184,34 @@ def fit_recording(
                          value=type(progress).__name__)
 
     t = t - t[0]
-    fitter = _Fitter(t, x, fit_ends=ends == "recording")
+    fitter = _Fitter(t, x, fit_ends=False)
+    if ends == "recording":
+        fitter.start, fitter.end = _end_conditions(t, x)
     history = []
-    err = fitter.solve()
-    while True:
-        worst = int(np.argmax(err))
-        max_err = float(err[worst])
-        history.append(max_err)
+
+    def report(max_error: float) -> None:
+        history.append(max_error)
         if progress is not None:
-            progress(len(history), max_err)
-        if max_err <= tol or len(fitter.via) >= min(cap, t.size):
-            break
-        k = fitter.insert(worst)
-        err = _adjust(fitter, (k - 1, k, k + 1), fitter.solve())
-    capped = max_err > tol
+            progress(len(history), max_error)
+
+    limit = min(cap, t.size)
+    capped = _grow(fitter, tol, limit, report) > tol
     if not capped:
-        _prune(fitter, tol)
-    # One solve of the final via points: rejected trials of `_prune` leave the fitted end
-    # conditions of the trial behind.
+        if ends == "recording":
+            # Now that the end segments are short, the least-squares end conditions are
+            # well determined. Held from here on (and refitted after every via point the
+            # pruning drops); should they break the tolerance, via points are added with
+            # them, unless that hits the cap: then back to the estimated ones.
+            kept = list(fitter.via), fitter.start, fitter.end
+            fitter.fit_ends = True
+            worst = float(np.max(fitter.solve()))
+            fitter.fit_ends = False
+            if worst > tol and _grow(fitter, tol, limit, report) > tol:
+                fitter = _Fitter(t, x, fit_ends=False)
+                for j in kept[0][1:-1]:
+                    fitter.insert(j)
+                fitter.start, fitter.end = kept[1], kept[2]
+        _prune(fitter, tol, refit_ends=ends == "recording")
     max_err = float(np.max(fitter.solve()))
     via = np.array(fitter.via, dtype=int)
     start, end = fitter.start, fitter.end
@@ -256,6 +295,27 @@ def _check_cap(max_via_points) -> int:
 def _rest():
     return (np.zeros(3), np.zeros(3))
 
+
+
+def _end_conditions(t, x):
+    """(velocity, acceleration) at the first and the last sample, from a least-squares
+    polynomial (cubic when there are enough samples) over `END_WINDOW` s (at least
+    `END_MIN_SAMPLES` samples) at each end."""
+    n = t.size
+    dt = float(np.median(np.diff(t)))
+    w = min(n, max(END_MIN_SAMPLES, int(round(END_WINDOW / dt)) + 1))
+    degree = min(3, w - 1)
+    return (_local_derivatives(t[:w], x[:w], t[0], degree),
+            _local_derivatives(t[-w:], x[-w:], t[-1], degree))
+
+
+def _local_derivatives(t, x, at, degree):
+    span = float(t[-1] - t[0])
+    u = (t - at) / span
+    coeffs = np.polynomial.polynomial.polyfit(u, x, degree)  # (degree+1, 3) in u
+    velocity = coeffs[1] / span
+    acceleration = (2.0 * coeffs[2] / span**2) if degree >= 2 else np.zeros(3)
+    return (velocity, acceleration)
 
 
 # ------------------------------------------------------------------- incremental fit
@@ -346,6 +406,25 @@ class _Fitter:
         return err
 
 
+    def window(self, k: int) -> tuple[int, int]:
+        """Sample range [lo, hi) from via point k - `WINDOW` to via point k + `WINDOW`."""
+        lo = self.via[max(0, k - WINDOW)]
+        return lo, self.via[min(len(self.via) - 1, k + WINDOW)] + 1
+
+    def local(self, lo: int, hi: int) -> np.ndarray:
+        """Distances at samples lo..hi-1, metres, with the end conditions of the last
+        `solve` held: the banded solve is over all via points (O(n)), the evaluation only
+        over these samples. With ``fit_ends`` (end conditions re-estimated at every
+        solve) this is a full `solve`, sliced."""
+        if self.fit_ends:
+            return self.solve()[lo:hi]
+        via = np.asarray(self.via)
+        h = np.diff(self.t[via])
+        y = _states(h, _solve_hard(h, self.x[via], self.start, self.end))
+        rep = np.einsum("nc,ncd->nd", self.basis[lo:hi], y[self.seg[lo:hi]])
+        return _distances(rep, self.x[lo:hi])
+
+
 def _states(h: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Segment-major normalized end states with absolute positions, shape (n-1, 6, d):
     (p0, h·v0, h²·a0, p1, h·v1, h²·a1), so that a sample's value is one gather of 6·d
@@ -389,16 +468,45 @@ _UNIT_START = (np.array([0.0, 0, 0, 1, 0, 0, 0]), np.array([0.0, 0, 0, 0, 1, 0, 
 _UNIT_END = (np.array([0.0, 0, 0, 0, 0, 1, 0]), np.array([0.0, 0, 0, 0, 0, 0, 1]))
 
 
-def _adjust(fitter: _Fitter, positions, err: np.ndarray) -> np.ndarray:
+def _grow(fitter: _Fitter, tol: float, limit: int, report) -> float:
+    """The Wada–Kawato loop: adds the farthest sample as a via point (and slides it and
+    its neighbours, `_adjust`) until the max error meets ``tol`` or there are ``limit``
+    via points. Calls ``report(max_error)`` after each solve; returns the max error."""
+    err = fitter.solve()
+    while True:
+        worst = int(np.argmax(err))
+        max_err = float(err[worst])
+        report(max_err)
+        if max_err <= tol or len(fitter.via) >= limit:
+            return max_err
+        k = fitter.insert(worst)
+        _adjust(fitter, (k - 1, k, k + 1))
+        err = fitter.solve()
+
+
+def _refit_ends(fitter: _Fitter, tol: float) -> None:
+    """Replaces the end conditions by the least-squares best for all the samples if the
+    max error then still meets ``tol``; otherwise keeps the current ones."""
+    held = fitter.start, fitter.end
+    fitter.fit_ends = True
+    if float(np.max(fitter.solve())) > tol:
+        fitter.start, fitter.end = held
+    fitter.fit_ends = False
+
+
+def _adjust(fitter: _Fitter, positions) -> None:
     """Slides the interior via points at ``positions`` along the recording, one sample at
-    a time, while the sum of squared errors decreases (Wada & Kawato's via-time search,
-    on the sample grid: a via point's position is the recording at its time). ``err``:
-    the distances of the current configuration; returns those of the accepted one."""
-    sse = float(err @ err)
-    last = len(fitter.via) - 1
+    a time (at most `MAX_SLIDE`), while the squared error near them decreases (Wada &
+    Kawato's via-time search, on the sample grid: a via point's position is the recording
+    at its time). Trials are scored on the samples within `WINDOW` via points either side
+    (`_Fitter.local`), with the end conditions held; the caller solves the result in
+    full."""
     for k in positions:
-        if not 0 < k < last:
+        if not 0 < k < len(fitter.via) - 1:
             continue
+        lo, hi = fitter.window(k)
+        err = fitter.local(lo, hi)
+        sse = float(err @ err)
         for step in (1, -1):
             moved = False
             for _ in range(MAX_SLIDE):
@@ -407,34 +515,51 @@ def _adjust(fitter: _Fitter, positions, err: np.ndarray) -> np.ndarray:
                     break
                 old = fitter.via[k]
                 fitter.move(k, j)
-                trial = fitter.solve()
-                trial_sse = float(trial @ trial)
-                if trial_sse < sse:
-                    err, sse, moved = trial, trial_sse, True
+                err = fitter.local(lo, hi)
+                trial = float(err @ err)
+                if trial < sse:
+                    sse, moved = trial, True
                 else:
                     fitter.move(k, old)
                     break
             if moved:
                 break
-    return err
 
 
-def _prune(fitter: _Fitter, tol: float) -> None:
+def _prune(fitter: _Fitter, tol: float, *, refit_ends: bool = False) -> None:
     """Drops via points that the tolerance does not need: each interior via point in turn
-    is removed, its neighbours slid (`_adjust`), and the removal kept if the max error
-    stays within ``tol``; otherwise the via points are put back. Sweeps
-    until none goes."""
+    is removed, its neighbours slid (`_adjust`; only when the removal alone leaves the
+    max error near it within `RESCUE` × ``tol``), and the removal kept if the max error
+    over all samples (a full solve) stays within ``tol``; otherwise the via points are
+    put back. With ``refit_ends`` the end conditions are refitted (`_refit_ends`) after
+    every removal kept, and within the trials of the `WINDOW` via points nearest each
+    end. Sweeps until none goes."""
     changed = True
     while changed:
         changed = False
         k = 1
         while k < len(fitter.via) - 1:
             saved = list(fitter.via)
+            held = fitter.start, fitter.end
             j = fitter.via[k]
+            lo, hi = fitter.window(k)
+            # Near an end the end conditions move with the via points: refit them in the
+            # trial (a full solve each), or a cluster of via points that compensates for
+            # poor end conditions could never go.
+            fitter.fit_ends = refit_ends and not WINDOW < k < len(fitter.via) - 1 - WINDOW
             fitter.remove(k)
-            if float(np.max(_adjust(fitter, (k - 1, k), fitter.solve()))) <= tol:
+            near = float(np.max(fitter.local(lo, hi)))
+            if near <= RESCUE * tol:
+                _adjust(fitter, (k - 1, k))
+                near = float(np.max(fitter.local(lo, hi)))
+            kept = near <= tol and float(np.max(fitter.solve())) <= tol
+            fitter.fit_ends = False
+            if kept:
                 changed = True
+                if refit_ends:
+                    _refit_ends(fitter, tol)
                 continue
+            fitter.start, fitter.end = held
             for kk in (k - 1, k):  # slide the neighbours back, then restore the point
                 want = saved[kk if kk < k else kk + 1]
                 if 0 < kk < len(fitter.via) - 1 and fitter.via[kk] != want:
@@ -448,7 +573,8 @@ def _refine(t, x, via_times, via_points, start, end, tol):
     from planner.mj import mjto
 
     try:
-        traj = mjto(via_points, float(t[-1]), start=start, end=end, times=via_times)
+        traj = mjto(via_points, float(t[-1]), start=start, end=end, times=via_times,
+                    method="newton")
     except SolverError as exc:
         return False, f"failed: {exc}", None
     refined_times = np.array(traj.breaks)
