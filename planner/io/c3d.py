@@ -9,9 +9,9 @@ Files ezc3d reads with a warning sign are checked here rather than trusted:
 - ``POINT:DATA_START`` that disagrees with the header's data block (seen in a DEC,
   16-bit-integer file whose parameter says 0): ezc3d reads the data from the header's
   block; we check that the frame count it returns equals the header's
-  ``last_frame − first_frame + 1`` and ``POINT:FRAMES`` (when that is not the
-  65535-overflow value), and record the disagreement in the notes. A count that does not
-  match is an `InputError`: the data block would be misplaced.
+  ``last_frame − first_frame + 1`` or ``POINT:FRAMES`` (the header's 16-bit frame
+  numbers overflow on long recordings), and record the disagreements in the notes. A
+  count that matches neither is an `InputError`: the data block would be misplaced.
 - ``POINT:RATE`` missing or not positive: an `InputError` (the header's rate is used
   when the parameter is absent).
 - A file ezc3d cannot parse at all: an `InputError` carrying ezc3d's message.
@@ -76,12 +76,19 @@ def read_raw(path) -> RawRecording:
     # Frame count: ezc3d's data against the header and POINT:FRAMES.
     expected = int(header["last_frame"]) - int(header["first_frame"]) + 1
     frames_param = _first(_param(params, "POINT", "FRAMES"))
-    if num_frames != expected and expected > 0:
-        raise InputError("the point data has a different frame count from the header",
-                         name="POINT", value=num_frames,
-                         valid=f"{expected} frames (header first/last frame)", source=path)
-    if frames_param is not None and int(frames_param) not in (num_frames, 65535, -1):
-        notes.append(f"POINT:FRAMES says {int(frames_param)} frames; the data and the header "
+    frames_param = None if frames_param is None else int(frames_param)
+    if num_frames != expected:
+        # The header's 16-bit frame numbers overflow on long recordings; POINT:FRAMES
+        # (or the data's own length) is then the count to trust.
+        if frames_param != num_frames:
+            raise InputError("the point data has a different frame count from the header "
+                             "and from POINT:FRAMES", name="POINT", value=num_frames,
+                             valid=f"{expected} frames (header first/last frame), "
+                                   f"{frames_param} (POINT:FRAMES)", source=path)
+        notes.append(f"the header's frame range holds {expected} frames; POINT:FRAMES and "
+                     f"the data hold {num_frames} (used)")
+    elif frames_param is not None and frames_param not in (num_frames, 65535, -1):
+        notes.append(f"POINT:FRAMES says {frames_param} frames; the data and the header "
                      f"hold {num_frames} (used)")
     data_start = _first(_param(params, "POINT", "DATA_START"))
     if data_start is not None:

@@ -247,8 +247,10 @@ C3D_CASES = {
     "one frame": (lambda d: (d["data"].__setitem__("points", np.ones((4, 2, 1))),
                              d["header"]["points"].__setitem__("last_frame", 0)),
                   "POINT:FRAMES: fewer than 2 frames"),
-    "frame count": (lambda d: d["header"]["points"].__setitem__("last_frame", 20),
-                    "the point data has a different frame count from the header (got 10)"),
+    "frame count": (lambda d: (d["header"]["points"].__setitem__("last_frame", 20),
+                               d["parameters"]["POINT"]["FRAMES"].__setitem__("value", [21])),
+                    "the point data has a different frame count from the header and from "
+                    "POINT:FRAMES (got 10)"),
     "rate": (lambda d: d["parameters"]["POINT"]["RATE"].__setitem__("value", [0.0]),
              "POINT:RATE: must be a positive rate"),
 }
@@ -261,6 +263,19 @@ def test_c3d_checks(tmp_path, monkeypatch, c3d_dict, case):
     change, message = C3D_CASES[case]
     monkeypatch.setattr(ezc3d, "c3d", lambda path: c3d_case(c3d_dict, change))
     raises(tmp_path / "ok.c3d", message)
+
+
+def test_c3d_header_overflow_is_a_note(tmp_path, monkeypatch, c3d_dict):
+    """A header frame range that disagrees while POINT:FRAMES matches the data (the
+    16-bit header overflows on long recordings): read, with a note."""
+    import ezc3d
+
+    data = c3d_case(c3d_dict, lambda d: d["header"]["points"].__setitem__("last_frame", 3))
+    monkeypatch.setattr(ezc3d, "c3d", lambda path: data)
+    raw = read_raw(tmp_path / "ok.c3d")
+    assert raw.times.size == 10
+    assert any("frame range holds 4 frames; POINT:FRAMES and the data hold 10" in n
+               for n in raw.notes)
 
 
 def test_c3d_missing_file(tmp_path):
