@@ -151,6 +151,7 @@ class JointSystem:
             return None
         return x[self.hpos]
 
+
 @dataclass
 class Outcome:
     h: np.ndarray
@@ -159,6 +160,13 @@ class Outcome:
     stalled: bool
     iterations: int
     history: list
+
+
+#: Accepted iterations over which J* must fall by 1e-9 (relative), or the method stops
+#: as stalled: where ∂J*/∂h has no correct digits the steps still lower J* by rounding-
+#: level amounts for dozens of iterations. (A stall that is nonetheless optimal is
+#: certified as such by `predicted_decrease` in mjto.)
+STAGNATION_WINDOW = 5
 
 
 def _softmax(w, h_min, spare):
@@ -219,7 +227,7 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
                     damping *= 2.0
                 accepted = True
                 break
-            if predicted <= 1e-14 * point.cost:
+            if predicted <= 1e-14 * point.cost and actual > -1e-13 * point.cost:
                 # Below the resolution of J*: accept a step that shrinks the gradient.
                 candidate = complete(trial)
                 qc = trial.h - h_min
@@ -237,6 +245,10 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
         h = trial.h
         point = complete(trial)
         history.append(point.cost)
+        if (len(history) > STAGNATION_WINDOW and history[-1 - STAGNATION_WINDOW]
+                - history[-1] <= 1e-9 * history[-1]):
+            return Outcome(h, f"stalled (J* lowered by less than 1e-9 over "
+                           f"{STAGNATION_WINDOW} iterations)", False, True, it, history)
 
 
 def _step(system: JointSystem, damping, resid, q):

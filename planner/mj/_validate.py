@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner import _checks
 from planner._checks import finite, float_array
 from planner.errors import InputError
 
@@ -43,23 +44,13 @@ def times_array(times, count: int, name: str = "times") -> np.ndarray:
         raise InputError("must have one time per via point", name=name, value=arr.size,
                          valid=f"{count} times")
     finite(arr, name)
-    steps = np.diff(arr)
-    if np.any(steps <= 0):
-        i = int(np.argmax(steps <= 0)) + 1
-        raise InputError("must increase strictly", name=name, index=i, value=arr[i],
-                         valid=f"> {arr[i - 1]:.9g} (times[{i - 1}])")
+    _checks.increasing(arr, name)
     return arr
 
 
 def positive(value, name: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError("not a number", name=name, value=value) from None
-    if not np.isfinite(value) or value <= 0:
-        raise InputError("must be positive and finite", name=name, value=value,
-                         valid="> 0")
-    return value
+    """A positive, finite real number (`planner._checks.positive`)."""
+    return _checks.positive(value, name)
 
 
 def boundary(condition, dim: int, name: str):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner._checks import finite
+from planner._checks import finite, increasing
 from planner._checks import float_array as as_float_array
 from planner.errors import InputError
 from planner.robots.tolerances import RIGID_TOL
@@ -13,12 +13,13 @@ from planner.robots.tolerances import RIGID_TOL
 def joints(q, name: str = "q", *, n: int = 6) -> tuple[np.ndarray, bool]:
     """Joint vectors as an (N, n) array, and whether the input was a single vector."""
     arr = as_float_array(q, name)
+    shape = arr.shape
     single = arr.ndim == 1
     if single:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != n:
         raise InputError(f"must have shape ({n},) or (N, {n}) (rad)", name=name,
-                         value=np.asarray(arr.shape), valid=f"last axis of length {n}")
+                         value=shape, valid=f"last axis of length {n}")
     finite(arr, name)
     return arr, single
 
@@ -27,36 +28,50 @@ def joint_vector(q, name: str = "q", *, n: int = 6) -> np.ndarray:
     """One joint vector, shape (n,), rad (an (N, n) stack is an error)."""
     arr, single = joints(q, name, n=n)
     if not single:
-        raise InputError("must be one joint vector", name=name, value=np.asarray(arr.shape),
+        raise InputError("must be one joint vector", name=name, value=arr.shape,
                          valid=f"shape ({n},)")
     return arr[0]
 
 
 def poses(X, name: str = "X_BT") -> tuple[np.ndarray, bool]:
-    """Homogeneous transforms as an (N, 4, 4) array, checked rigid; and whether single."""
+    """Homogeneous transforms as an (N, 4, 4) array, checked rigid; and whether single.
+
+    A pose is accepted when it is rigid to its own precision (`RIGID_TOL` for float64,
+    ``64·eps`` of its type for a float32 or float16 input) and its rotation is then
+    re-orthonormalized (nearest rotation, by SVD) so the solvers see an exact one.
+    """
+    raw = np.asarray(X)
+    eps = np.finfo(raw.dtype).eps if raw.dtype.kind == "f" else np.finfo(float).eps
+    tol = max(RIGID_TOL, 64.0 * float(eps))
     arr = as_float_array(X, name)
+    shape = arr.shape
     single = arr.ndim == 2
     if single:
         arr = arr[None]
     if arr.ndim != 3 or arr.shape[1:] != (4, 4):
         raise InputError("must have shape (4, 4) or (N, 4, 4)", name=name,
-                         value=np.asarray(arr.shape), valid="homogeneous transforms")
+                         value=shape, valid="homogeneous transforms")
     finite(arr, name)
     bottom = np.abs(arr[:, 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
     R = arr[:, :3, :3]
     ortho = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2))
     det = np.abs(np.linalg.det(R) - 1.0)
-    bad = (bottom != 0.0) | (ortho > RIGID_TOL) | (det > RIGID_TOL)
+    bad = (bottom != 0.0) | (ortho > tol) | (det > tol)
     if bad.any():
         i = int(np.argmax(bad))
         if bottom[i] != 0.0:
             why, value = "last row must be [0, 0, 0, 1]", arr[i, 3, :]
-        elif det[i] > RIGID_TOL and np.linalg.det(R[i]) < 0:
+        elif det[i] > tol and np.linalg.det(R[i]) < 0:
             why, value = "rotation part is a reflection (det < 0)", np.linalg.det(R[i])
         else:
             why, value = "rotation part is not orthonormal", max(ortho[i], det[i])
         raise InputError(why, name=name, index=None if single else i, value=value,
-                         valid=f"a rigid transform (orthonormality error <= {RIGID_TOL:g})")
+                         valid=f"a rigid transform (orthonormality error <= {tol:g} for "
+                               f"{raw.dtype} input)")
+    inexact = ortho > 1e-14
+    if inexact.any():
+        u, _, vt = np.linalg.svd(R[inexact])
+        arr[inexact, :3, :3] = u @ vt
     return arr, single
 
 
@@ -65,12 +80,7 @@ def times(t, count: int, name: str = "times") -> np.ndarray:
     arr = as_float_array(t, name)
     if arr.ndim != 1 or arr.size != count:
         raise InputError("must be a 1-D array with one time per pose", name=name,
-                         value=np.asarray(arr.shape), valid=f"shape ({count},)")
+                         value=arr.shape, valid=f"shape ({count},)")
     finite(arr, name)
-    if arr.size >= 2:
-        steps = np.diff(arr)
-        if (steps <= 0).any():
-            i = int(np.argmax(steps <= 0)) + 1
-            raise InputError("must be strictly increasing", name=name, index=i,
-                             value=arr[i], valid=f"> {arr[i - 1]:.9g} s")
+    increasing(arr, name)
     return arr

@@ -31,10 +31,12 @@ come from the model file; no acceleration or torque limits are published for eit
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner._checks import positive, positive_array
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
 from planner.robots import _validate
 from planner.robots._tracking import Tracks, choose_start
@@ -147,14 +149,18 @@ class Limits:
                    acceleration=acc, torque=tau, sources=sources, missing=missing)
 
 
+def _check_robot(robot) -> None:
+    from planner.robots.robot import Robot
+
+    if not isinstance(robot, Robot):
+        hint = (f"; load it first: planner.robots.load({robot!r})"
+                if isinstance(robot, (str, os.PathLike)) else "")
+        raise InputError(f"must be a loaded robot (planner.robots.Robot){hint}",
+                         name="robot", value=type(robot).__name__)
+
+
 def _positive(value, name: str, unit: str) -> np.ndarray:
-    try:
-        arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
-    except (TypeError, ValueError):
-        raise InputError(f"must be a number or 6 numbers ({unit})", name=name,
-                         value=repr(value)[:60]) from None
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise InputError(f"limits must be finite and > 0 ({unit})", name=name, value=arr)
+    arr = positive_array(value, name, (6,), unit)
     arr.setflags(write=False)
     return arr
 
@@ -389,6 +395,7 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
                    limits: Limits | None = None, on_limit: str = "report",
                    singular_condition: float = OMEGA_MAX,
                    tracking_tolerance: float = TRACKING_TOLERANCE,
+                   switch: str = "condition", switch_condition: float | None = None,
                    omega_ps_max: float = OMEGA_PS_MAX, lambda_max: float = LAMBDA_MAX,
                    max_joint_speed=None,
                    jump_threshold: float = JUMP_THRESHOLD,
@@ -414,7 +421,11 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
             damping threshold ω_max of its RMR.
         tracking_tolerance: mixed IK: a TCP error above this (m, and rad) is a
             `SingularityError`.
-        omega_ps_max, lambda_max: mixed IK switching threshold and damping (Annexe C).
+        switch, switch_condition, omega_ps_max: mixed IK switching rule and thresholds
+            (see `planner.robots.mixed_ik.mixed_ik`: by default RMR takes over where the
+            condition number exceeds ω_max / 2; ``switch="omega_ps"`` is the seed's
+            ω_ps > 50).
+        lambda_max: mixed IK damping (Annexe C).
         max_joint_speed: mixed IK: optional cap on the RMR joint steps (rad/s), see
             `planner.robots.mixed_ik.mixed_ik`.
         jump_threshold: a joint step above this (rad) between samples is a discontinuity.
@@ -427,11 +438,21 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
         SingularityError: a singular configuration or a discontinuity (time and pose).
         LimitError: with ``on_limit="raise"``, the earliest limit violation.
     """
+    _check_robot(robot)
     if ik not in ("analytic", "mixed"):
         raise InputError("unknown IK", name="ik", value=ik, valid="'analytic' or 'mixed'")
     if on_limit not in ("report", "raise"):
         raise InputError("unknown policy", name="on_limit", value=on_limit,
                          valid="'report' or 'raise'")
+    if limits is not None and not isinstance(limits, Limits):
+        raise InputError("must be a planner.robots.Limits (e.g. Limits.of(robot, "
+                         "acceleration=..., torque=...)) or None", name="limits",
+                         value=type(limits).__name__)
+    # NaN thresholds would switch the safety checks off (every comparison with NaN is
+    # False); negative ones would blame the path for the caller's mistake.
+    singular_condition = positive(singular_condition, "singular_condition")
+    tracking_tolerance = positive(tracking_tolerance, "tracking_tolerance", "m and rad")
+    jump_threshold = positive(jump_threshold, "jump_threshold", "rad")
     clock = _Clock()
     t, p, v, a = _sample_position(position, dt)
     clock.lap("sample position")
@@ -452,9 +473,12 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
         rmr = np.zeros(N, dtype=bool)
         damped = np.zeros(N, dtype=bool)
     else:
-        from planner.robots.mixed_ik import mixed_ik
+        from planner.robots.mixed_ik import SWITCH_CONDITION, mixed_ik
 
-        m = mixed_ik(robot, t, X, q_start=start, branch=branch, omega_ps_max=omega_ps_max,
+        m = mixed_ik(robot, t, X, q_start=start, branch=branch, switch=switch,
+                     switch_condition=(SWITCH_CONDITION if switch_condition is None
+                                       else switch_condition),
+                     omega_ps_max=omega_ps_max,
                      omega_max=singular_condition, lambda_max=lambda_max,
                      jump_threshold=jump_threshold, max_joint_speed=max_joint_speed)
         bad = (m.position_error > tracking_tolerance) | (m.rotation_error > tracking_tolerance)

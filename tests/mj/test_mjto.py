@@ -275,20 +275,29 @@ def test_moving_ends_j_star_has_strict_local_minima():
 @pytest.mark.parametrize("method", ["banded", "newton", "snopt"])
 @pytest.mark.parametrize("seed", sorted(set(LOCAL_MINIMUM_SEEDS.values())))
 def test_planted_moving_ends_n50_global_optimum(method, seed):
+    _assert_planted_global_optimum(method, seed)
+
+
+# Seeds where a start from chord (0, 28, 29) or uniform times (31) alone ends 18–44x above.
+@pytest.mark.parametrize("seed", [28, 29, 31])
+def test_planted_moving_ends_n50_global_optimum_more_seeds(seed):
+    _assert_planted_global_optimum("banded", seed)
+
+
+def _assert_planted_global_optimum(method, seed):
     """The default global strategy (every guess when the ends move) finds the planted
     optimum where one start stopped at a local minimum (failed before the strategy)."""
     motion, times, points, start, end = planted(np.random.default_rng(seed), 50, rest=False)
     traj = mjto(points, 2.0, start=start, end=end, method=method)
-    assert traj.info.success and len(traj.info.starts) >= 4
+    assert traj.info.success and len(traj.info.starts) == 3
     assert_allclose(traj.info.cost, motion.jerk_cost(), rtol=1e-10)
     assert traj.info.cost == min(traj.info.start_costs)
 
 
 @pytest.mark.parametrize("seed", range(20))
 def test_moving_ends_default_is_the_best_of_many_starts(seed):
-    """Random moving-end problems at n = 30 (2 of 20 ended 30x above the best of 13
-    starts before the global strategy): the default is within 1e-9 of the best of its own
-    guesses and 8 random starts, each solved from that start alone."""
+    """Random moving-end problems at n = 30: the default is within 1e-9 of the best of
+    its own guesses and 8 random starts, each solved from that start alone."""
     rng = np.random.default_rng(seed)
     points, duration, start, end = random_problem(rng, 30, 3, rest=False)
     traj = mjto(points, duration, start=start, end=end)
@@ -351,7 +360,7 @@ def test_coincident_consecutive_points_collapse_to_a_stop(points, method):
     points = np.array(points)
     duration = 2.0
     limit = stop_limit_cost(points[0], points[1], points[3], duration)
-    for min_duration in (1e-3, 1e-4):
+    for min_duration in (1e-3, 3e-3):  # 1e-3 of the mean (2/3 s) is the floor
         traj = mjto(points, duration, min_duration=min_duration, method=method)
         # At (Newton: asymptotically, through its softmax, close to) the lower bound.
         assert (1 - 1e-9) * min_duration <= traj.info.durations[1] <= 1.05 * min_duration
@@ -363,14 +372,17 @@ def test_coincident_consecutive_points_collapse_to_a_stop(points, method):
 
 def test_scp_on_coincident_points_fails_loudly_or_stays_above_the_optimum():
     """The slow reference does not converge on the 2-D stop within 50 sweeps (observed):
-    it must say so with a SolverError, never return a cost below the optimum."""
+    it must say so — a SolverError, or a stall (not success, with a MjtoStallWarning) —
+    never return a cost below the optimum."""
     points = [[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [2.0, 0.0]]
     best = mjto(points, 2.0, method="newton")
     try:
-        scp = mjto(points, 2.0, method="scp", max_iterations=50)
+        with pytest.warns(MjtoStallWarning):
+            scp = mjto(points, 2.0, method="scp", max_iterations=50)
     except SolverError as exc:
         assert "scp" in str(exc)
     else:
+        assert not scp.info.success
         assert scp.info.cost >= best.info.cost * (1 - 1e-12)
 
 
@@ -388,3 +400,96 @@ def test_scaled_mjto_is_the_mjto_of_the_scaled_duration(rng):
     fast = mjto(points, duration, method="newton").scaled(2 * duration)
     assert_allclose(fast.breaks, slow.breaks, rtol=0, atol=ATOL_TIME * duration)
     assert_allclose(fast.jerk_cost(), slow.info.cost, rtol=RTOL_COST)
+
+
+# ------------------------------------------------------- what success means
+def clustered_planted(rng, n, gap=3e-3):
+    """Planted rest-to-rest via points whose times cluster: every 10th gap is `gap` of
+    the mean (the gradient has no correct digits there; measured: every method stalls
+    about 1e-5 above the optimum)."""
+    x0, xf = rng.normal(size=(2, 3))
+    motion = point_to_point(x0, xf, 2.0)
+    h = rng.uniform(0.5, 1.5, size=n - 1)
+    h[::10] = gap * h.mean()
+    times = 2.0 * np.concatenate([[0.0], np.cumsum(h)]) / h.sum()
+    return motion, times, motion.eval(times)
+
+
+@pytest.mark.parametrize("method", ["banded", "newton", "snopt"])
+def test_clustered_via_times_stall_is_reported_not_called_success(rng, method):
+    """Before: success=True with gradient_spread ~1e2 against the 1e-6 criterion. Now a
+    stall: success False, a 'stalled' status and a MjtoStallWarning; the trajectory is
+    still returned and never below the optimum."""
+    motion, times, points = clustered_planted(rng, 60)
+    with pytest.warns(MjtoStallWarning, match="stalled"):
+        traj = mjto(points, 2.0, method=method)
+    info = traj.info
+    assert not info.success and info.status.startswith("stalled")
+    assert info.gradient_spread > GRADIENT_SPREAD_TOLERANCE
+    assert info.predicted_decrease > 1e-10
+    assert info.cost >= motion.jerk_cost() * (1 - 1e-12)
+    assert info.cost <= info.initial_cost
+
+
+def test_success_by_predicted_decrease_is_at_the_optimum():
+    """Planted n = 200: ∂J*/∂h has only ~4 correct digits at the optimum itself (the
+    spread test cannot pass), but the exact Newton model certifies it: success, and the
+    cost is the planted optimum to 1e-10."""
+    rng = np.random.default_rng(200)
+    motion, times, points, _, _ = planted(rng, 200, rest=True)
+    traj = mjto(points, 2.0)
+    assert traj.info.success
+    assert traj.info.predicted_decrease <= 1e-10
+    assert_allclose(traj.info.cost, motion.jerk_cost(), rtol=1e-10)
+
+
+def test_blas_runs_on_one_thread_inside_mjto(monkeypatch):
+    """Small dense calls at OpenBLAS's default threads intermittently took 12–15 ms
+    instead of 0.18 ms; inside mjto BLAS is pinned to one thread."""
+    from threadpoolctl import threadpool_info
+
+    import planner.mj.optimal_times as ot
+
+    seen = []
+    original = np.linalg.eigh
+
+    def spy(a):
+        seen.append(max(p["num_threads"] for p in threadpool_info()
+                        if p["user_api"] == "blas"))
+        return original(a)
+
+    monkeypatch.setattr(ot.np.linalg, "eigh", spy)
+    mjto(np.random.default_rng(1).normal(size=(8, 3)), 1.0, method="newton")
+    assert seen and set(seen) == {1}
+
+
+def test_default_solves_the_mathematical_program_snopt_solves(rng):
+    """The banded method's answer is feasible for the NLP SNOPT/IPOPT solve (`info.nlp()`),
+    its cost there is log J*, and SNOPT started from it stays put."""
+    from pydrake.solvers import SnoptSolver
+
+    points, duration, start, end = random_problem(rng, 12, 3, rest=False)
+    traj = mjto(points, duration, start=start, end=end)
+    assert traj.info.method == "banded" and traj.info.program is None
+    built = traj.info.nlp()
+    prog = built.program
+    u = built.initial_guess(traj.info.durations)
+    assert all(prog.CheckSatisfied(c, u, 1e-10) for c in prog.GetAllConstraints())
+    assert_allclose(sum(c.evaluator().Eval(u)[0] for c in prog.GetAllCosts()),
+                    np.log(traj.info.cost), rtol=1e-13)
+    result = SnoptSolver().Solve(prog, u)
+    assert result.is_success()
+    assert_allclose(np.exp(result.get_optimal_cost()), traj.info.cost, rtol=1e-10)
+    assert_allclose(result.GetSolution(built.log_durations), u, rtol=0, atol=1e-6)
+
+
+def test_motionless_via_points_cost_nothing_at_any_times():
+    """All via points equal, at rest: J* = 0 for every h, the global minimum; no division
+    by J* (log J*, relative gradients) may turn it into NaN or an error."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        traj = mjto(np.ones((5, 3)), 1.0)
+    assert traj.info.success and traj.info.cost == 0.0
+    assert_allclose(traj.eval(np.linspace(0, 1, 11)), np.ones((11, 3)), rtol=0, atol=1e-15)
