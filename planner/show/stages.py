@@ -120,12 +120,16 @@ def orientation_of(show, X_BW, speed: float, duration: float):
 
 
 def _ik_options(show) -> dict:
-    """``map_trajectory`` keywords for the show's ``ik`` section. Mode ``rmr`` is the mixed
-    IK with RMR everywhere (switching threshold ω_ps > 0), §5.2 inside §5.3's machinery."""
+    """``map_trajectory`` keywords for the show's ``ik`` section. Mode ``mixed`` is
+    `planner.robots.mixed_ik` with its default switch (RMR where the analytic solution's
+    condition number exceeds ω_max/2); mode ``rmr`` the same with the seed's ω_ps rule at
+    a threshold every configuration exceeds: RMR (§5.2) on every sample, started from the
+    analytic branch."""
     mode = show.ik.mode
     options = {"ik": "analytic" if mode == "analytic" else "mixed",
                "branch": show.ik.branch}
     if mode == "rmr":
+        options["switch"] = "omega_ps"
         options["omega_ps_max"] = 1e-9
     return options
 

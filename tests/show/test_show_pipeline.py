@@ -214,7 +214,8 @@ def test_the_pen_touching_the_sheet_needs_its_declaration(tmp_path):
 def test_smallest_clearance_is_reported(hey):
     out, result = hey
     col = result.report["collisions"]
-    assert col["step"] == 0.01 and col["poses"] == 405
+    assert col["step"] == 0.01
+    assert col["poses"] == int(np.ceil(result.report["duration"] / 0.01 - 1e-9)) + 1
     assert 0 < col["min_clearance"] < 0.01
     assert col["min_clearance_pair"] == ["pen", "table"]
     assert ["pen", "sheet"] in col["allowed"]
