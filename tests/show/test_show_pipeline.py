@@ -168,6 +168,10 @@ def test_too_fast_is_refused_with_one_line_per_violation(tmp_path):
     refused = tmp_path / "out.refused"
     assert sorted(p.name for p in refused.iterdir()) == ["joints.png", "limits.txt"]
     assert "violation(s)" in (refused / "limits.txt").read_text(encoding="utf-8")
+    # The next successful build of that folder removes the stale diagnostic.
+    again = run("build", HEY, "--out", out, "--force", "--no-plots", "--no-preview")
+    assert again.exit_code == 0 and not refused.exists()
+    assert "HEY.ls" in {p.name for p in out.iterdir()}
 
 
 def test_fit_limits_slows_down_until_everything_fits(tmp_path):
