@@ -387,7 +387,8 @@ def collision_stage(ctx) -> None:
     idx = subsample(jt.times, COLLISION_DT)
     _say(ctx, f"checking collisions ({idx.size} poses, every {COLLISION_DT * 1e3:g} ms)")
     allowed = allowed_pairs(ctx.show, scene)
-    report = check_collisions(scene, jt.times[idx], jt.q[idx], allowed=allowed)
+    report = _check_in_parts(ctx, scene, jt.times[idx], jt.q[idx], allowed,
+                             check_collisions)
     ctx.collisions = report
     near = report.nearest_approach()
     ctx.report["collisions"] = {
@@ -399,6 +400,29 @@ def collision_stage(ctx) -> None:
     }
     report.raise_if_colliding()
     ctx.stages.append("collisions")
+
+
+#: Above this many poses the collision check runs in quarters, saying how far it got.
+_COLLISION_PART = 2000
+
+
+def _check_in_parts(ctx, scene, times, q, allowed, check):
+    """`check_collisions` over the poses, in quarters (with a progress message after
+    each) when there are many; the parts' reports joined (the same pairs in each)."""
+    import dataclasses
+
+    n = times.size
+    if n <= _COLLISION_PART or ctx.progress is None:
+        return check(scene, times, q, allowed=allowed)
+    edges = np.linspace(0, n, 5).astype(int)
+    parts = []
+    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        parts.append(check(scene, times[a:b], q[a:b], allowed=allowed))
+        _say(ctx, f"  collisions: {25 * (k + 1)} % ({b} of {n} poses)")
+    join = {name: np.concatenate([getattr(r, name) for r in parts])
+            for name in ("times", "self_clearance", "self_nearest", "cell_clearance",
+                         "cell_nearest")}
+    return dataclasses.replace(parts[0], **join)
 
 
 # ---------------------------------------------------------------------------- export

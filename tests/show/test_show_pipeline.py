@@ -402,3 +402,32 @@ def test_a_singularity_stops_with_time_and_pose(tmp_path):
     assert "TCP at p_B = (" in result.output and "rpy in W (180.0, 0.0, 0.0)°" in \
         result.output
     assert not (tmp_path / "out").exists()
+
+
+def test_collisions_checked_in_parts_equal_one_check(hey, monkeypatch):
+    """With progress on, long paths are checked in quarters; the joined report is the
+    report of one check."""
+    from types import SimpleNamespace
+
+    from planner.robots.collision import check_collisions
+    from planner.show import stages
+    from planner.viz.scene import build_scene
+
+    out, result = hey
+    show = load_show(HEY)
+    pen, sheet, boxes, _ = stages.scene_parts(show, show.workspace.X_BW, collision=True)
+    scene = build_scene(show.robot, tool=pen, sheet=sheet, boxes=boxes)
+    allowed = stages.allowed_pairs(show, scene)
+    jt = result.joints
+    idx = stages.subsample(jt.times, 0.01)
+    messages = []
+    monkeypatch.setattr(stages, "_COLLISION_PART", 50)
+    ctx = SimpleNamespace(progress=messages.append)
+    parts = stages._check_in_parts(ctx, scene, jt.times[idx], jt.q[idx], allowed,
+                                   check_collisions)
+    whole = check_collisions(scene, jt.times[idx], jt.q[idx], allowed=allowed)
+    assert len(messages) == 4 and messages[-1].startswith("  collisions: 100 %")
+    for name in ("times", "self_clearance", "self_nearest", "cell_clearance",
+                 "cell_nearest"):
+        assert np.array_equal(getattr(parts, name), getattr(whole, name)), name
+    assert parts.nearest_approach() == whole.nearest_approach()
