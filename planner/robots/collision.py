@@ -207,11 +207,11 @@ def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0,
     t = float_array(times, "times")
     if t.ndim != 1 or t.size == 0:
         raise InputError("must be a non-empty 1-D array (s)", name="times",
-                         value=np.asarray(t.shape))
+                         value=t.shape)
     finite(t, "times")
     arr, _ = _validate.joints(q)
     if arr.shape[0] != t.size:
-        raise InputError("must have one row per time", name="q", value=np.asarray(arr.shape),
+        raise InputError("must have one row per time", name="q", value=arr.shape,
                          valid=f"shape ({t.size}, 6)")
     margin = _distance(margin, "margin")
     self_margin = _distance(self_margin, "self_margin")

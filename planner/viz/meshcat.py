@@ -93,14 +93,14 @@ def _inputs(times, q, path_points, via_points, via_labels) -> _Path:
     t = float_array(times, "times")
     if t.ndim != 1 or t.size == 0:
         raise InputError("must be a non-empty 1-D array (s)", name="times",
-                         value=np.asarray(t.shape))
+                         value=t.shape)
     finite(t, "times")
     if t.size > 1 and np.any(np.diff(t) <= 0):
         i = int(np.argmax(np.diff(t) <= 0)) + 1
         raise InputError("must increase strictly", name="times", index=i, value=t[i])
     arr, _ = _validate.joints(q)
     if arr.shape[0] != t.size:
-        raise InputError("must have one row per time", name="q", value=np.asarray(arr.shape),
+        raise InputError("must have one row per time", name="q", value=arr.shape,
                          valid=f"shape ({t.size}, 6)")
     pts = _points(path_points, "path_points")
     via = _points(via_points, "via_points")
@@ -120,25 +120,34 @@ def _points(value, name: str) -> np.ndarray | None:
         return None
     arr = float_array(value, name)
     if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] == 0:
-        raise InputError("must have shape (N, 3) (m)", name=name, value=np.asarray(arr.shape))
+        raise InputError("must have shape (N, 3) (m)", name=name, value=arr.shape)
     finite(arr, name)
     return arr
 
 
-def _new_meshcat(port: int | None = None):
+def _new_meshcat(port: int | None = None, *, quiet: bool = False):
     """A Meshcat server listening on localhost only (``port`` None: the first free one of
-    7000–7099)."""
+    7000–7099). ``quiet``: no "listening at" log line (the static HTML needs a server to
+    record into, but nobody is invited to connect to it)."""
+    import logging
+
     from pydrake.geometry import Meshcat, MeshcatParams
 
     params = MeshcatParams()
     params.host = "localhost"
     params.port = port
     params.show_stats_plot = False
+    logger = logging.getLogger("drake")
+    level = logger.level
+    if quiet:
+        logger.setLevel(logging.WARNING)
     try:
         return Meshcat(params)
     except RuntimeError as exc:
         raise PlannerError(f"could not start the Meshcat server on localhost"
                            f"{'' if port is None else f':{port}'}: {exc}") from None
+    finally:
+        logger.setLevel(level)
 
 
 def _draw(meshcat, robot_name, path: _Path, *, tool, sheet, boxes, fps: float):
@@ -211,7 +220,7 @@ def preview_html(robot_name, times, q, *, path_points=None, via_points=None,
     """The text of the self-contained preview HTML (see `write_preview_html`)."""
     path = _inputs(times, q, path_points, via_points, via_labels)
     fps = _fps(fps)
-    meshcat = _new_meshcat()
+    meshcat = _new_meshcat(quiet=True)
     try:
         _draw(meshcat, robot_name, path, tool=tool, sheet=sheet, boxes=boxes, fps=fps)
         html = meshcat.StaticHtml()

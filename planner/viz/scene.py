@@ -36,7 +36,7 @@ def _pose(value, name: str) -> np.ndarray:
     arr = float_array(value, name)
     if arr.shape != (4, 4):
         raise InputError("must be a 4×4 homogeneous transform (m)", name=name,
-                         value=np.asarray(arr.shape))
+                         value=arr.shape)
     finite(arr, name)
     R = arr[:3, :3]
     if (np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or abs(np.linalg.det(R) - 1) > 1e-9

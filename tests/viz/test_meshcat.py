@@ -135,8 +135,8 @@ def test_the_server_listens_on_localhost_only_and_stops_after_writing(tmp_path, 
     used = []
     real = preview._new_meshcat
 
-    def spy(port=None):
-        server = real(port)
+    def spy(port=None, **options):
+        server = real(port, **options)
         used.append(server.port())
         assert set(listeners(server.port())) <= LOOPBACK
         return server
