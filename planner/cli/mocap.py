@@ -10,10 +10,9 @@ primitives into a library folder (§7.2).
 from __future__ import annotations
 
 import contextlib
+import io
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import click
@@ -231,6 +230,8 @@ def _plot(path: Path, t, raw, samples, prim, fit) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
+    from planner.io import files
+
     tt = t - t[0]
     fine = np.linspace(0.0, prim.duration, max(200, 4 * tt.size))
     fitted = prim.trajectory().eval(fine)
@@ -246,16 +247,12 @@ def _plot(path: Path, t, raw, samples, prim, fit) -> None:
                       f"{fit.max_error * 1e3:.2f} mm (tolerance {fit.tolerance * 1e3:.2f} mm)")
     axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
-    os.close(fd)
+    buffer = io.BytesIO()
     try:
-        fig.savefig(tmp, dpi=100)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        fig.savefig(buffer, format="png", dpi=100)
     finally:
         plt.close(fig)
+    files.write_bytes(path, buffer.getvalue())
 
 
 command = group

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner._checks import finite, float_array
+from planner._checks import finite, float_array, positive
 from planner.errors import InputError
 from planner.primitives import Primitive
 
@@ -24,16 +24,6 @@ DEFAULT_ALPHA = 0.98
 
 #: Largest deviation of a placement's rotation from orthonormal (‖RᵀR − I‖_max).
 ROTATION_TOLERANCE = 1e-9
-
-
-def _positive(value, name: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError("not a number", name=name, value=value) from None
-    if not np.isfinite(value) or value <= 0:
-        raise InputError("must be positive and finite", name=name, value=value, valid="> 0")
-    return value
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
@@ -84,9 +74,9 @@ class Placement:
                              name="placement.rotation", value=det, valid="det = +1")
         object.__setattr__(self, "translation", _frozen(p))
         object.__setattr__(self, "rotation", _frozen(r))
-        object.__setattr__(self, "scale", _positive(self.scale, "placement.scale"))
+        object.__setattr__(self, "scale", positive(self.scale, "placement.scale"))
         object.__setattr__(self, "time_scale",
-                           _positive(self.time_scale, "placement.time_scale"))
+                           positive(self.time_scale, "placement.time_scale"))
 
     def points(self, primitive: Primitive, p) -> np.ndarray:
         """Primitive points p (k, 3) (frame P) mapped into W, metres."""
@@ -132,7 +122,7 @@ class Transition:
                 raise InputError("a fixed transition needs a duration",
                                  name="transition.duration", valid="> 0 s")
             object.__setattr__(self, "duration",
-                               _positive(self.duration, "transition.duration"))
+                               positive(self.duration, "transition.duration"))
         elif self.duration is not None:
             raise InputError(f"a duration is only for mode 'fixed', not {self.mode!r}",
                              name="transition.duration", value=self.duration)
@@ -146,7 +136,7 @@ class Transition:
                              valid="0 < alpha <= 1")
         object.__setattr__(self, "alpha", alpha)
         if self.lift is not None:
-            object.__setattr__(self, "lift", _positive(self.lift, "transition.lift"))
+            object.__setattr__(self, "lift", positive(self.lift, "transition.lift"))
         if self.contact is not None and not isinstance(self.contact, bool | np.bool_):
             raise InputError("must be True, False or None", name="transition.contact",
                              value=self.contact)

@@ -61,6 +61,7 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
+from planner._checks import positive
 from planner.errors import InputError
 from planner.letters.hershey import Font, Glyph
 from planner.primitives import Primitive, Source
@@ -324,9 +325,9 @@ def letter_primitive(font: Font, char: str, *, height: float, lift: float = DEFA
     """
     from planner.mj import mjto
 
-    height = _positive(height, "height")
-    lift = _positive(lift, "lift")
-    speed = _positive(speed, "speed")
+    height = positive(height, "height")
+    lift = positive(lift, "lift")
+    speed = positive(speed, "speed")
     smoothing = _non_negative(smoothing, "smoothing")
     glyph = font.glyph(char)
     name = glyph_name(char)
@@ -377,16 +378,6 @@ def build_letters(font: Font, chars: Iterable[str], *, height: float,
         if progress is not None:
             progress(char, prim)
     return library
-
-
-def _positive(value, name: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError("not a number", name=name, value=value) from None
-    if not np.isfinite(value) or value <= 0:
-        raise InputError("must be positive and finite", name=name, value=value, valid="> 0")
-    return value
 
 
 def _non_negative(value, name: str) -> float:

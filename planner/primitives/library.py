@@ -19,13 +19,13 @@ from __future__ import annotations
 import json
 import os
 import re
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from planner.errors import InputError, PlannerError
+from planner.io import files
 from planner.primitives.primitive import KeyOrientations, Primitive, Source, _valid_name
 
 SCHEMA = "planner.library"
@@ -132,16 +132,7 @@ def _json_text(data) -> str:
 
 def _stage(folder: Path, file_name: str, text: str) -> Path:
     """Writes ``text`` to a new temporary file in ``folder`` (flushed to disk)."""
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{file_name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return Path(tmp)
+    return files.stage_bytes(folder, file_name, text.encode("utf-8"))
 
 
 # ------------------------------------------------------------------------- reading

@@ -17,9 +17,7 @@ Units: s, m, rad.
 from __future__ import annotations
 
 import gc
-import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +26,7 @@ import numpy as np
 
 from planner._checks import finite, float_array
 from planner.errors import InputError, PlannerError
+from planner.io import files
 from planner.robots import _validate
 
 #: Colours of via-point labels (RGBA); other labels take PALETTE's colours in order.
@@ -268,19 +267,9 @@ def write_preview_html(path, robot_name, times, q, *, path_points=None, via_poin
         raise InputError("the folder does not exist", name="path", value=str(out.parent))
     html = preview_html(robot_name, times, q, path_points=path_points, via_points=via_points,
                         via_labels=via_labels, sheet=sheet, boxes=boxes, tool=tool, fps=fps)
-    _write_atomic(out, html)
+    files.write_text(out, html)
     return out
 
-
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _fps(fps) -> float:

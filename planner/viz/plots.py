@@ -16,8 +16,7 @@ at `DPI`.
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ import numpy as np
 
 from planner._checks import finite, float_array
 from planner.errors import InputError
+from planner.io import files
 
 DPI = 100
 TCP_SIZE = (10.0, 8.0)        # inches → 1000 × 800 px
@@ -222,16 +222,9 @@ def _save(fig, path) -> Path:
     path = Path(path)
     if not path.parent.is_dir():
         raise InputError("no such folder", name="path", value=str(path.parent))
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, format="png", dpi=DPI)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=DPI)
+    files.write_bytes(path, buffer.getvalue())
     return path
 
 

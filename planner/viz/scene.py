@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner._checks import finite, float_array
+from planner._checks import finite, float_array, positive
 from planner.errors import InputError
 
 #: Body names of the scene objects that are not robot links.
@@ -55,13 +55,6 @@ def translation(p) -> np.ndarray:
     return X
 
 
-def _positive(value, name: str) -> float:
-    v = float(value)
-    if not np.isfinite(v) or v <= 0:
-        raise InputError("must be a positive length (m)", name=name, value=v, valid="> 0")
-    return v
-
-
 def _rgba(value, name: str) -> tuple[float, ...]:
     arr = float_array(value, name)
     if arr.shape != (4,) or not np.all((arr >= 0) & (arr <= 1)):
@@ -88,8 +81,8 @@ class Pen:
     tip_radius: float = 0.0005
 
     def __post_init__(self):
-        object.__setattr__(self, "length", _positive(self.length, "tool.length"))
-        object.__setattr__(self, "radius", _positive(self.radius, "tool.radius"))
+        object.__setattr__(self, "length", positive(self.length, "tool.length", "m"))
+        object.__setattr__(self, "radius", positive(self.radius, "tool.radius", "m"))
         object.__setattr__(self, "rgba", _rgba(self.rgba, "tool.rgba"))
         tip = float(self.tip_length)
         if not (np.isfinite(tip) and 0 <= tip < self.length):
@@ -97,7 +90,7 @@ class Pen:
                              name="tool.tip_length", value=tip,
                              valid=f"0 ≤ tip_length < {self.length:g}")
         object.__setattr__(self, "tip_length", tip)
-        object.__setattr__(self, "tip_radius", _positive(self.tip_radius, "tool.tip_radius"))
+        object.__setattr__(self, "tip_radius", positive(self.tip_radius, "tool.tip_radius", "m"))
 
     @property
     def X_FT(self) -> np.ndarray:
@@ -124,9 +117,9 @@ class Sheet:
         size = float_array(self.size, "sheet.size")
         if size.shape != (2,):
             raise InputError("must be (width, height), m", name="sheet.size", value=size)
-        object.__setattr__(self, "size", (_positive(size[0], "sheet.size[0]"),
-                                          _positive(size[1], "sheet.size[1]")))
-        object.__setattr__(self, "thickness", _positive(self.thickness, "sheet.thickness"))
+        object.__setattr__(self, "size", (positive(size[0], "sheet.size[0]", "m"),
+                                          positive(size[1], "sheet.size[1]", "m")))
+        object.__setattr__(self, "thickness", positive(self.thickness, "sheet.thickness", "m"))
         object.__setattr__(self, "rgba", _rgba(self.rgba, "sheet.rgba"))
 
 
@@ -148,7 +141,7 @@ class CellBox:
         if size.shape != (3,):
             raise InputError("must be 3 lengths (m)", name=f"box {self.name!r}.size",
                              value=size)
-        object.__setattr__(self, "size", tuple(_positive(s, f"box {self.name!r}.size")
+        object.__setattr__(self, "size", tuple(positive(s, f"box {self.name!r}.size", "m")
                                                for s in size))
         object.__setattr__(self, "X_WC", _pose(self.X_WC, f"box {self.name!r}.X_WC"))
         object.__setattr__(self, "rgba", _rgba(self.rgba, f"box {self.name!r}.rgba"))
