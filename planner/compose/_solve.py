@@ -24,9 +24,9 @@ from scipy.linalg import LinAlgError, cho_factor, cho_solve, cho_solve_banded, c
 
 from planner.errors import SolverError
 from planner.mj import _basis
+from planner.mj.fixed_times import hard_system
 
 _K = _basis.K
-_E = _basis.EXPONENT
 _POW = _basis.STATE_POWER.astype(float)
 
 
@@ -56,54 +56,20 @@ class Factored:
         self.h = h
         n, d = points.shape
         self.n = n
-        z = np.empty((3, n, d))
-        z[0] = points
-        z[1, 0], z[2, 0] = start
-        z[1, -1], z[2, -1] = end
+        z, ab, rhs = hard_system(h, points, start, end)
         self.z = z
         q = n - 2
         self.q = q
         if q == 0:
             self.factor = None
             return
-        g = {p: h ** float(p) for p in (-1, -2, -3, -4, -5)}
-
-        def w(j, i, sl=slice(None)):
-            return _K[j, i] * g[_E[j, i]][sl]
-
-        nu = 2 * q
-        bw = min(3, nu - 1)
-        ab = np.zeros((bw + 1, nu))
-        inner = slice(1, -1)
-        ab[bw, 0::2] = w(4, 4, slice(None, -1)) + w(1, 1, slice(1, None))
-        ab[bw, 1::2] = w(5, 5, slice(None, -1)) + w(2, 2, slice(1, None))
-        if bw >= 1:
-            ab[bw - 1, 1::2] = w(4, 5, slice(None, -1)) + w(1, 2, slice(1, None))
-            ab[bw - 1, 2::2] = w(2, 4, inner)
-        if bw >= 2:
-            ab[bw - 2, 2::2] = w(1, 4, inner)
-            ab[bw - 2, 3::2] = w(2, 5, inner)
-        if bw >= 3:
-            ab[bw - 3, 3::2] = w(1, 5, inner)
-        step = (points[1:] - points[:-1]) * g[-3][:, None]
-        step4 = step * g[-1][:, None]
-        rhs = np.empty((q, 2, d))
-        rhs[:, 0] = _K[4, 0] * step4[:-1] + _K[1, 0] * step4[1:]
-        rhs[:, 1] = _K[5, 0] * step[:-1] + _K[2, 0] * step[1:]
-        v0, a0 = start
-        vf, af = end
-        h0, hf = h[0], h[-1]
-        rhs[0, 0] -= _K[4, 1] * h0 ** _E[4, 1] * v0 + _K[4, 2] * h0 ** _E[4, 2] * a0
-        rhs[0, 1] -= _K[5, 1] * h0 ** _E[5, 1] * v0 + _K[5, 2] * h0 ** _E[5, 2] * a0
-        rhs[-1, 0] -= _K[1, 4] * hf ** _E[1, 4] * vf + _K[1, 5] * hf ** _E[1, 5] * af
-        rhs[-1, 1] -= _K[2, 4] * hf ** _E[2, 4] * vf + _K[2, 5] * hf ** _E[2, 5] * af
         try:
             self.ab = ab
             self.factor = cholesky_banded(ab, lower=False, check_finite=False)
         except LinAlgError as exc:  # pragma: no cover - H is positive definite
             raise SolverError(f"the composed MJTF system is not positive definite ({exc})"
                               ) from None
-        sol = self.solve(rhs.reshape(nu, d)).reshape(q, 2, d)
+        sol = self.solve(rhs).reshape(q, 2, d)
         z[1, 1:-1] = sol[:, 0]
         z[2, 1:-1] = sol[:, 1]
 

@@ -237,12 +237,17 @@ def banded_subset(diag, off, free: np.ndarray):
     return ab
 
 
-def _solve_hard(h, points, start, end) -> np.ndarray:
-    """`solve_states` for hard via points: unknowns (v_1, a_1, …, v_{n-2}, a_{n-2}).
+def hard_system(h, points, start, end):
+    """The banded system of `solve_states` for hard via points.
 
-    Builds the 4-row upper band of the Hessian and the right-hand side directly from the
-    entries K[j, k]·h^EXPONENT[j, k] of the segment Hessians (`segment_hessians`), without
-    generic index arithmetic: this is the hot path.
+    Unknowns (v_1, a_1, …, v_{n-2}, a_{n-2}). Builds the 4-row upper band of the Hessian and
+    the right-hand side directly from the entries K[j, k]·h^EXPONENT[j, k] of the segment
+    Hessians (`segment_hessians`), without generic index arithmetic: this is the hot path.
+
+    Returns:
+        ``(z, ab, rhs)``: the states (3, n, d) with positions and end states filled in, the
+        upper band (for `scipy.linalg.solveh_banded` / `cholesky_banded`) and the
+        right-hand side (2(n−2), d); ``ab`` and ``rhs`` are ``None`` when n = 2.
     """
     n, d = points.shape
     q = n - 2
@@ -251,7 +256,7 @@ def _solve_hard(h, points, start, end) -> np.ndarray:
     z[1, 0], z[2, 0] = start
     z[1, -1], z[2, -1] = end
     if q == 0:
-        return z
+        return z, None, None
     k, e = _basis.K, _basis.EXPONENT
     g1 = 1.0 / h
     g2 = g1 * g1
@@ -292,8 +297,17 @@ def _solve_hard(h, points, start, end) -> np.ndarray:
     rhs[0, 1] -= k[5, 1] * h0 ** e[5, 1] * v0 + k[5, 2] * h0 ** e[5, 2] * a0
     rhs[-1, 0] -= k[1, 4] * hf ** e[1, 4] * vf + k[1, 5] * hf ** e[1, 5] * af
     rhs[-1, 1] -= k[2, 4] * hf ** e[2, 4] * vf + k[2, 5] * hf ** e[2, 5] * af
+    return z, ab, rhs.reshape(2 * q, d)
+
+
+def _solve_hard(h, points, start, end) -> np.ndarray:
+    """`solve_states` for hard via points (`hard_system`, one banded Cholesky solve)."""
+    z, ab, rhs = hard_system(h, points, start, end)
+    if ab is None:
+        return z
+    q, d = points.shape[0] - 2, points.shape[1]
     try:
-        sol = solveh_banded(ab, rhs.reshape(nu, d), lower=False, check_finite=False,
+        sol = solveh_banded(ab, rhs, lower=False, check_finite=False,
                             overwrite_ab=True, overwrite_b=True)
     except LinAlgError as exc:  # pragma: no cover - the Hessian is positive definite
         raise SolverError(f"the MJTF system is not positive definite ({exc})") from None
