@@ -46,6 +46,9 @@ def stage_bytes(folder, name: str, data: bytes) -> Path:
     its path; the caller renames it into place (``os.replace``) or removes it."""
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
     try:
+        # mkstemp makes the file private (0600); an output gets the mode a plain open()
+        # would give it (0666 less the umask), like every other file the user writes.
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
@@ -54,6 +57,12 @@ def stage_bytes(folder, name: str, data: bytes) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return Path(tmp)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_bytes(path, data: bytes) -> None:

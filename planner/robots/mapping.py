@@ -211,8 +211,12 @@ class LimitViolation:
         conv = np.degrees if self.kind != "torque" else (lambda v: v)
         unit = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s²",
                 "torque": "N·m"}[self.kind]
+        # Rate and torque limits are symmetric: "±350", not the signed bound the value
+        # crossed ("-350" read as a limit of minus 350).
+        limit = (f"{conv(self.limit):.4g}" if self.kind == "position"
+                 else f"±{abs(conv(self.limit)):.4g}")
         return (f"{self.kind} J{self.joint} ({self.joint_name}) {self.bound}: "
-                f"{conv(self.value):.4g} {unit} vs limit {conv(self.limit):.4g} {unit}, "
+                f"{conv(self.value):.4g} {unit} vs limit {limit} {unit}, "
                 f"t={self.t_start:.4f}…{self.t_end:.4f} s (peak at {self.t_peak:.4f} s)")
 
 

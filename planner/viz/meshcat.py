@@ -300,7 +300,7 @@ def serve_preview(robot_name, times, q, *, path_points=None, via_points=None,
     """
     path = _inputs(times, q, path_points, via_points, via_labels)
     fps = _fps(fps)
-    meshcat = _new_meshcat(port)
+    meshcat = _new_meshcat(port, quiet=True)
     scene, duration = _draw(meshcat, robot_name, path, tool=tool, sheet=sheet, boxes=boxes,
                             fps=fps)
     live = LivePreview(url=meshcat.web_url(), meshcat=meshcat, scene=scene, duration=duration)

@@ -118,3 +118,15 @@ def test_all_via_points_equal(tmp_path, method):
     result = run("trajectory", src, "-T", 2, "--method", method)
     assert result.exception is None or isinstance(result.exception, SystemExit)
     assert result.exit_code in (0, 2), result.output
+
+
+def test_outputs_get_the_usual_file_mode(tmp_path, points):
+    """Atomic writes go through a private temporary file; the result must still have the
+    mode a plain write gives (0666 less the umask), not 0600."""
+    import os
+
+    out = tmp_path / "out.csv"
+    assert run("trajectory", points, "-T", 2, "--timing", "chord", "-o", out).exit_code == 0
+    mask = os.umask(0)
+    os.umask(mask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~mask

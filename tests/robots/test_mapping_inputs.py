@@ -52,3 +52,16 @@ def test_limits_must_be_a_limits_object():
 def test_shape_errors_report_the_input_shape():
     with pytest.raises(InputError, match=r"\(got \(5,\)\)"):
         robot(NAME).fk(np.zeros(5))
+
+
+def test_violations_state_symmetric_limits_without_a_sign():
+    from planner.robots.mapping import LimitViolation
+
+    v = LimitViolation(kind="velocity", joint=1, joint_name="joint_1", bound="max",
+                       t_start=1.0, t_end=1.2, t_peak=1.1, value=-np.radians(400),
+                       limit=-np.radians(350))
+    assert "-400 deg/s vs limit ±350 deg/s" in v.describe()
+    p = LimitViolation(kind="position", joint=3, joint_name="joint_3", bound="lower",
+                       t_start=1.0, t_end=1.2, t_peak=1.1, value=np.radians(-72),
+                       limit=np.radians(-71.4))
+    assert "-72 deg vs limit -71.4 deg" in p.describe()
