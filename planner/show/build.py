@@ -14,11 +14,13 @@ velocities, accelerations and jerks turn by R_BW) and runs the stages of
   ``end`` for the last point);
 - the stages' files (``joints.csv``, the program, ``trajectory.xml``, ``limits.txt``,
   ``*.png``, ``preview.html``);
-- ``report.json``: method, duration, via points, jerk cost, robot, files, the stages'
-  figures (see `build_show`); no wall times, so that the same show with the same options
-  gives the same bytes;
-- ``timings.json``: the wall times (``solve_seconds``, each stage's seconds), the only
-  file that differs between two identical builds.
+- ``report.json``: method, duration, via points, jerk cost, solve time (``solve_seconds``,
+  and per method under ``methods`` with ``--compare``), robot, files, the stages' figures
+  (see `build_show`);
+- ``timings.json``: the wall time of each stage.
+
+Two builds of the same show with the same options are byte-identical except for the wall
+times: ``timings.json`` and the ``solve_seconds`` values of ``report.json``.
 
 The folder is written all at once (`planner.export.write_outputs` with ``replace``): into
 a temporary sibling folder, then swapped in, so that a build stopped midway (or by an
@@ -258,7 +260,8 @@ def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
                 other = other.scaled(speed) if speed != 1.0 else other
             ctx.compared[method] = other
             methods[method] = {"jerk_cost": float(other.jerk_cost),
-                               "duration": float(other.duration)}
+                               "duration": float(other.duration),
+                               "solve_seconds": float(other.solve_seconds)}
             solve_seconds[method] = float(other.solve_seconds)
     clock["compose"] = time.perf_counter() - lap
     ctx.stages.append("cartesian")
@@ -274,6 +277,7 @@ def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
     files = {"trajectory.csv": trajectory_csv(final, X_BW, show.outputs.step),
              "via_points.csv": via_points_csv(final, X_BW), **ctx.files}
     report = _report(show, final, items, ctx.speed, X_BW, methods)
+    report["solve_seconds"] = float(final.solve_seconds)
     report.update(ctx.report)
     if ctx.stages == ["cartesian"]:
         report["stopped_after"] = ("stopped after the Cartesian stage (no joint, export "
@@ -283,8 +287,8 @@ def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
     report["stages"] = list(ctx.stages)
     files["report.json"] = json.dumps(report, indent=2, ensure_ascii=False) + "\n"
     clock["write"] = time.perf_counter() - lap
-    timings = {"note": "wall times, s (the only file that differs between two identical "
-                       "builds)",
+    timings = {"note": "wall times, s (with report.json's solve_seconds, the only values "
+                       "that differ between two identical builds)",
                "solve_seconds": float(final.solve_seconds),
                "stages": clock, **ctx.timings}
     if solve_seconds:

@@ -29,10 +29,19 @@ from planner.show.build import (  # noqa: E402
 )
 
 HEY = ROOT / "examples" / "hey.yaml"
-REPORT_KEYS = {"method", "duration", "via_points", "jerk_cost", "robot", "files", "tool",
-               "sheet", "boxes", "limits", "collisions", "joints"}
+REPORT_KEYS = {"method", "duration", "via_points", "jerk_cost", "solve_seconds", "robot",
+               "files", "tool", "sheet", "boxes", "limits", "collisions", "joints"}
 FILES = ["SHOW.ls", "joints.csv", "joints.png", "limits.txt", "preview.html", "report.json",
          "tcp.png", "timings.json", "trajectory.csv", "trajectory.xml", "via_points.csv"]
+
+
+def without_solve_times(path):
+    """report.json without its wall times (``solve_seconds``, top level and per method)."""
+    report = json.loads(path.read_text(encoding="utf-8"))
+    report.pop("solve_seconds")
+    for m in report.get("methods", {}).values():
+        m.pop("solve_seconds")
+    return report
 
 
 def without_times(text):
@@ -84,16 +93,18 @@ def test_files_and_report_keys(built):
     assert sorted(report["files"]) == sorted(FILES + ["compare.png"])
     assert report["stages"] == ["cartesian", "joints", "collisions", "export", "plots",
                                 "preview"]
-    # Wall times live in timings.json only.
+    # Wall times: the solve's in report.json (the issue's report keys), each stage's in
+    # timings.json.
     timings = json.loads((out / "timings.json").read_text(encoding="utf-8"))
-    assert timings["solve_seconds"] >= 0 and set(timings["methods_solve_seconds"]) == set(
-        report["methods"])
-    assert "solve_seconds" not in report
+    assert timings["solve_seconds"] == report["solve_seconds"] >= 0
+    assert set(timings["methods_solve_seconds"]) == set(report["methods"])
+    for name, m in report["methods"].items():
+        assert m["solve_seconds"] == timings["methods_solve_seconds"][name] >= 0
     assert report["robot"] == "fanuc_lrmate200ic"
     assert report["method"] == "optimized"
     assert set(report["methods"]) == {"assembly", "approximated", "optimized", "mjto"}
     for m in report["methods"].values():
-        assert set(m) == {"jerk_cost", "duration"}
+        assert set(m) == {"jerk_cost", "duration", "solve_seconds"}
     # MJTO optimizes the via times of the whole: its jerk is the least at its duration.
     assert report["methods"]["mjto"]["jerk_cost"] <= report["methods"]["optimized"][
         "jerk_cost"] * (1 + 1e-9)
@@ -177,7 +188,10 @@ def test_cli_output_equals_the_library_call(built):
         str(folder / "lib_out"), str(folder / "cli")))
     assert "  stage        seconds" in cli.output
     for name in lib.files:
-        if name != "timings.json":
+        if name == "report.json":
+            assert without_solve_times(folder / "cli" / name) == \
+                without_solve_times(folder / "lib_out" / name)
+        elif name != "timings.json":
             assert (folder / "cli" / name).read_bytes() == \
                 (folder / "lib_out" / name).read_bytes(), name
 

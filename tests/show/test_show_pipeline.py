@@ -133,7 +133,11 @@ def test_rebuilds_are_byte_identical(hey, tmp_path, monkeypatch):
     names = sorted(p.name for p in out.iterdir())
     assert names == sorted(p.name for p in again.iterdir())
     for name in names:
-        if name != "timings.json":
+        if name == "report.json":  # identical but for the wall time of the solve
+            a, b = (json.loads((d / name).read_text(encoding="utf-8")) for d in (out, again))
+            assert a.pop("solve_seconds") >= 0 and b.pop("solve_seconds") >= 0
+            assert a == b
+        elif name != "timings.json":
             assert (out / name).read_bytes() == (again / name).read_bytes(), name
     timings = json.loads((again / "timings.json").read_text(encoding="utf-8"))
     assert set(timings["stages"]) >= {"compose", "joints", "collisions", "export"}
