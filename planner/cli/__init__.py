@@ -53,6 +53,8 @@ def _register() -> None:
     main.add_command(check.command)
     main.add_command(build.command)
     main.add_command(view.command)
+    from planner.cli import mocap
+    main.add_command(mocap.command)
 
 
 _register()
