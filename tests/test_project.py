@@ -1,5 +1,6 @@
 """The project's promises about itself: README commands, CI script, examples."""
 
+import os
 import re
 import subprocess
 import sys
@@ -80,9 +81,25 @@ def check_04(out):
     assert faster[2] == pytest.approx(jerk["optimized"] * 1.5**5, rel=1e-3)
 
 
+def check_05(out):
+    """Mocap show: the fit meets its tolerance (and, on the generated wave, finds the
+    via points that generated it), the ABB build passes the limits and writes a RAPID
+    module with one move per 10 ms of the show."""
+    rms, worst, tolerance = _numbers(_line(out, "fit error"))[:3]
+    assert 0 < rms <= worst <= tolerance
+    if out.startswith("no recording given"):
+        assert _numbers(_line(out, "generated via points recovered"))[0] < 20  # mm
+    assert re.search(r"^built .* 3 item\(s\)", out, re.M)
+    assert _numbers(_line(out, "  limit margins"))[0] < 1.0
+    assert "MOCAP.mod" in _line(out, "  wrote")
+    moves, duration = _numbers(_line(out, "RAPID module"))[-2:]
+    assert duration > 3 * 4.0 * 0.5 and moves == pytest.approx(duration / 0.01, abs=2)
+
+
 #: What each example must print (each example's claims checked independently).
 EXAMPLE_CHECKS = {"01_point_to_point.py": check_01, "02_via_points.py": check_02,
-                  "03_time_scaling.py": check_03, "04_compose.py": check_04}
+                  "03_time_scaling.py": check_03, "04_compose.py": check_04,
+                  "05_mocap_show.py": check_05}
 
 
 @pytest.mark.parametrize("script", sorted((ROOT / "examples").glob("*.py")),
@@ -93,6 +110,41 @@ def test_example_runs(script):
                             timeout=120, cwd=ROOT)
     assert result.returncode == 0, result.stderr
     EXAMPLE_CHECKS[script.name](result.stdout)
+
+
+#: The real recordings (``PLANNER_DATA`` overrides the data folder, as in tests/mocap).
+MOCAP_DATA = Path(os.environ.get("PLANNER_DATA", ROOT.parent / "shared" / "data")) / "mocap"
+#: A real recording for example 05: CMU 131_03's right hand (BVH, CMU units), 3 s of arm
+#: swings scaled down to the ABB's size by the show's scale.
+REAL_RECORDING = MOCAP_DATA / "bvh" / "bvh11__131_03.bvh"
+
+
+@pytest.mark.skipif(not REAL_RECORDING.is_file(), reason=f"real data absent: {REAL_RECORDING}")
+def test_mocap_example_on_a_real_recording(tmp_path):
+    script = ROOT / "examples" / "05_mocap_show.py"
+    result = subprocess.run(
+        [sys.executable, str(script), str(REAL_RECORDING), "--marker", "RFingers",
+         "--units", "cmu", "--start", "2", "--end", "5", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    check_05(result.stdout)
+    prim = _line(result.stdout, "primitive RFingers")
+    assert _numbers(prim)[0] == pytest.approx(3.0, abs=0.02)  # s, 2–5 s of the file
+    assert (tmp_path / "build" / "MOCAP.mod").is_file()
+    assert "bvh11__131_03.bvh" in (tmp_path / "library" / "RFingers.json").read_text()
+
+
+def test_mocap_example_names_a_bad_marker(tmp_path):
+    """A marker the recording lacks: exit code 2 and one line naming it, no traceback."""
+    script = ROOT / "examples" / "05_mocap_show.py"
+    wave = tmp_path / "wave"
+    assert subprocess.run([sys.executable, str(script), "--out", str(wave)],
+                          capture_output=True, timeout=120, cwd=ROOT).returncode == 0
+    result = subprocess.run([sys.executable, str(script), str(wave / "wave.trc"),
+                             "--marker", "NOSE", "--out", str(tmp_path / "bad")],
+                            capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert result.returncode == 2
+    assert "NOSE" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_source_checkout_finds_the_robot_models(tmp_path):

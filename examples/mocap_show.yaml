@@ -1,0 +1,43 @@
+# A motion-capture gesture replayed by an ABB IRB 120 (§7.2 of the seed: Fig. 7.5 places
+# the same recording twice to make two different transitions, Fig. 7.6 re-orients it).
+#
+# A template: examples/05_mocap_show.py imports a recording into a library, replaces the
+# three placeholders below (the library folder, the primitive, the scale) and builds it:
+#   python examples/05_mocap_show.py [RECORDING --marker NAME] --out DIR
+robot: abb_irb120
+libraries:
+  mocap: "@LIBRARY@"                   # the library folder the script wrote
+workspace:
+  # W: 0.30 m in front of the base, 0.30 m above it, axes as the base's (z up).
+  translation: [0.30, 0.0, 0.30]      # m, in the base frame
+tool:
+  xyz: [0, 0, 0.05]                   # m: a 5 cm light along the flange's z axis
+  mass: 0.1                           # kg
+orientation:
+  rpy: [180, 0, 0]                    # degrees, T in W: the tool points down
+ik: {mode: analytic, branch: offline}
+tempo: 60                             # bpm: one beat a second
+sequence:
+  # 1. as recorded (scaled to the robot's size), its start point 6 cm to the left of W's
+  #    origin.
+  - primitive: mocap/@PRIMITIVE@
+    label: recorded
+    place: {translation: [-0.02, 0.06, 0.0], scale: @SCALE@}
+  # 2. the same gesture re-oriented: turned 90° about the vertical, 6 cm to the right;
+  #    a transition of one beat into it.
+  - primitive: mocap/@PRIMITIVE@
+    label: turned
+    transition: {beats: 1}
+    place: {translation: [-0.02, -0.06, 0.0], rotation: [0, 0, 90], scale: @SCALE@}
+  # 3. re-timed: 1.5 times as slow, at the first place; the transition's duration is
+  #    optimized (Eq. 4.1–4.2).
+  - primitive: mocap/@PRIMITIVE@
+    label: slow
+    transition: {mode: optimized}
+    place: {translation: [-0.02, 0.06, 0.0], scale: @SCALE@, time_scale: 1.5}
+method: optimized
+outputs:
+  step: 0.01                          # s
+  program: MOCAP                      # RAPID module MOCAP.mod
+  formats: [rapid, joints]
+  zone: 1                             # mm
