@@ -15,6 +15,7 @@ seeded noise), so the example runs anywhere.
 """
 
 import argparse
+import os
 import sys
 import tempfile
 from pathlib import Path
@@ -50,6 +51,8 @@ WAVE_NOISE_M = 0.0003      # m, standard deviation of the seeded marker noise
 WAVE_SEED = 5
 WAVE_MARKER = "HAND"
 
+#: What a run writes into --out (and wave.trc without a recording).
+OUTPUTS = ("library", "show.yaml", "build")
 #: The largest extent (m) a gesture may have in the show: larger ones are scaled down.
 FIT_EXTENT_M = 0.12
 #: Low-pass cut-off of the recording, Hz (zero-phase Butterworth, order 4).
@@ -80,7 +83,7 @@ def write_wave_trc(path: Path) -> Path:
     ]
     for k, (tk, row) in enumerate(zip(t, file_xyz_mm, strict=True)):
         lines.append(f"{k + 1}\t{tk:.4f}\t" + "\t".join(f"{v:.4f}" for v in row))
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    write_atomically(path, "\n".join(lines) + "\n")
     return path
 
 
@@ -101,11 +104,23 @@ def import_recording(path: Path, marker: str, library: Path, *, start=None, end=
 def write_show(folder: Path, library: Path, primitive: str, scale: float) -> Path:
     """The template with its placeholders filled in, as ``folder/show.yaml``."""
     text = TEMPLATE.read_text(encoding="utf-8")
-    text = (text.replace("@LIBRARY@", library.resolve().as_posix())
-                .replace("@PRIMITIVE@", primitive).replace("@SCALE@", f"{scale:.6g}"))
+    relative = library.relative_to(folder).as_posix()
+    for placeholder, value in (("mocap: LIBRARY ", f"mocap: {relative} "),
+                               ("&gesture mocap/GESTURE", f"&gesture mocap/{primitive}"),
+                               ("&scale 1.0", f"&scale {scale:.6g}")):
+        assert text.count(placeholder) == 1, placeholder
+        text = text.replace(placeholder, value)
     path = folder / "show.yaml"
-    path.write_text(text, encoding="utf-8")
+    write_atomically(path, text)
     return path
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """A temporary file in the same folder, then renamed over ``path``."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w", encoding="utf-8") as handle:
+        handle.write(text)
+    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:
@@ -120,6 +135,8 @@ def main(argv=None) -> int:
                         f"fit {FIT_EXTENT_M:g} m)")
     parser.add_argument("--units", help="length unit when the file does not state one")
     parser.add_argument("--up", choices=["x", "y", "z"], help="the file's up axis")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the outputs of an earlier run in --out")
     args = parser.parse_args(argv)
     if args.recording is not None and not args.marker:
         parser.error("--marker is required with a recording")
@@ -135,6 +152,11 @@ def run(args) -> int:
     with tempfile.TemporaryDirectory() as scratch:
         out = args.out if args.out is not None else Path(scratch)
         out.mkdir(parents=True, exist_ok=True)
+        writes = OUTPUTS + (("wave.trc",) if args.recording is None else ())
+        taken = [n for n in writes if (out / n).exists()]
+        if taken and not args.force:
+            raise InputError("already holds the outputs of a run (use --force to replace "
+                             "them)", name="--out", value=str(out / taken[0]))
         if args.recording is None:
             recording, marker = write_wave_trc(out / "wave.trc"), WAVE_MARKER
             print(f"no recording given: generated {recording.name} ({WAVE_DURATION_S:g} s "
@@ -160,7 +182,7 @@ def run(args) -> int:
         print(f"scale {scale:.4g} (largest extent in the show "
               f"{extent_m * scale:.3f} m)")
         show_path = write_show(out, out / "library", prim.name, scale)
-        result = build_show(load_show(show_path), out / "build", force=True,
+        result = build_show(load_show(show_path), out / "build", force=args.force,
                             preview=False)
         print(result.summary())
         module = out / "build" / "MOCAP.mod"

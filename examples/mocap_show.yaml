@@ -1,12 +1,14 @@
 # A motion-capture gesture replayed by an ABB IRB 120 (§7.2 of the seed: Fig. 7.5 places
 # the same recording twice to make two different transitions, Fig. 7.6 re-orients it).
 #
-# A template: examples/05_mocap_show.py imports a recording into a library, replaces the
-# three placeholders below (the library folder, the primitive, the scale) and builds it:
+# A template: examples/05_mocap_show.py imports a recording into a library, fills in the
+# three placeholders below (the library folder LIBRARY, the primitive GESTURE and the
+# scale, each given once: the YAML anchors &gesture and &scale are reused by *gesture and
+# *scale) and builds it:
 #   python examples/05_mocap_show.py [RECORDING --marker NAME] --out DIR
 robot: abb_irb120
 libraries:
-  mocap: "@LIBRARY@"                   # the library folder the script wrote
+  mocap: LIBRARY                      # the library folder the script wrote
 workspace:
   # W: 0.30 m in front of the base, 0.30 m above it, axes as the base's (z up).
   translation: [0.30, 0.0, 0.30]      # m, in the base frame
@@ -20,21 +22,21 @@ tempo: 60                             # bpm: one beat a second
 sequence:
   # 1. as recorded (scaled to the robot's size), its start point 6 cm to the left of W's
   #    origin.
-  - primitive: mocap/@PRIMITIVE@
+  - primitive: &gesture mocap/GESTURE
     label: recorded
-    place: {translation: [-0.02, 0.06, 0.0], scale: @SCALE@}
+    place: {translation: [-0.02, 0.06, 0.0], scale: &scale 1.0}
   # 2. the same gesture re-oriented: turned 90° about the vertical, 6 cm to the right;
   #    a transition of one beat into it.
-  - primitive: mocap/@PRIMITIVE@
+  - primitive: *gesture
     label: turned
     transition: {beats: 1}
-    place: {translation: [-0.02, -0.06, 0.0], rotation: [0, 0, 90], scale: @SCALE@}
+    place: {translation: [-0.02, -0.06, 0.0], rotation: [0, 0, 90], scale: *scale}
   # 3. re-timed: 1.5 times as slow, at the first place; the transition's duration is
   #    optimized (Eq. 4.1–4.2).
-  - primitive: mocap/@PRIMITIVE@
+  - primitive: *gesture
     label: slow
     transition: {mode: optimized}
-    place: {translation: [-0.02, 0.06, 0.0], scale: @SCALE@, time_scale: 1.5}
+    place: {translation: [-0.02, 0.06, 0.0], scale: *scale, time_scale: 1.5}
 method: optimized
 outputs:
   step: 0.01                          # s

@@ -135,11 +135,17 @@ def test_mocap_example_on_a_real_recording(tmp_path):
 
 
 def test_mocap_example_names_a_bad_marker(tmp_path):
-    """A marker the recording lacks: exit code 2 and one line naming it, no traceback."""
+    """A marker the recording lacks: exit code 2 and one line naming it, no traceback; a
+    second run into the same folder is refused without --force."""
     script = ROOT / "examples" / "05_mocap_show.py"
     wave = tmp_path / "wave"
     assert subprocess.run([sys.executable, str(script), "--out", str(wave)],
                           capture_output=True, timeout=120, cwd=ROOT).returncode == 0
+    before = {p: p.stat().st_mtime_ns for p in wave.rglob("*")}
+    again = subprocess.run([sys.executable, str(script), "--out", str(wave)],
+                           capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert again.returncode == 2 and "--force" in again.stderr
+    assert {p: p.stat().st_mtime_ns for p in wave.rglob("*")} == before  # nothing touched
     result = subprocess.run([sys.executable, str(script), str(wave / "wave.trc"),
                              "--marker", "NOSE", "--out", str(tmp_path / "bad")],
                             capture_output=True, text=True, timeout=120, cwd=ROOT)
