@@ -46,15 +46,14 @@ def main():
 
 
 def _register() -> None:
-    from planner.cli import build, check, letters, trajectory, view
+    from planner.cli import build, check, letters, mocap, trajectory, view
 
     main.add_command(trajectory.command)
+    main.add_command(mocap.command)
     main.add_command(letters.group)
     main.add_command(check.command)
     main.add_command(build.command)
     main.add_command(view.command)
-    from planner.cli import mocap
-    main.add_command(mocap.command)
 
 
 _register()

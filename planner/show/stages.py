@@ -120,23 +120,37 @@ def orientation_of(show, X_BW, speed: float, duration: float):
 
 
 def _ik_options(show) -> dict:
-    """``map_trajectory`` keywords for the show's ``ik`` section. Mode ``rmr`` is the mixed
-    IK with RMR everywhere (switching threshold ω_ps > 0), §5.2 inside §5.3's machinery."""
+    """``map_trajectory`` keywords for the show's ``ik`` section. Mode ``mixed`` is
+    `planner.robots.mixed_ik` with its default switch (RMR where the analytic solution's
+    condition number exceeds ω_max/2); mode ``rmr`` the same with the seed's ω_ps rule at
+    a threshold every configuration exceeds: RMR (§5.2) on every sample, started from the
+    analytic branch."""
     mode = show.ik.mode
     options = {"ik": "analytic" if mode == "analytic" else "mixed",
                "branch": show.ik.branch}
     if mode == "rmr":
+        options["switch"] = "omega_ps"
         options["omega_ps_max"] = 1e-9
     return options
 
 
 def limits_of(show, robot):
     """`planner.robots.Limits` of the robot plus the show's ``limits`` (deg/s² → rad/s²)."""
+    import dataclasses
+
     from planner.robots import Limits
 
     acc = show.limits.acceleration
-    return Limits.of(robot, acceleration=None if acc is None else np.radians(acc),
-                     torque=show.limits.torque)
+    limits = Limits.of(robot, acceleration=None if acc is None else np.radians(acc),
+                       torque=show.limits.torque)
+    hint = {"acceleration": "give limits.acceleration in the show file (deg/s², per "
+                            "joint) to check them",
+            "torque": "give limits.torque in the show file (N·m, per joint) to check them"}
+    missing = {kind: why.split("; pass ")[0] + "; " + hint[kind] if kind in hint else why
+               for kind, why in limits.missing.items()}
+    sources = {kind: "show file" if src == "user" else src
+               for kind, src in limits.sources.items()}
+    return dataclasses.replace(limits, missing=missing, sources=sources)
 
 
 def payload_of(show):
@@ -373,7 +387,8 @@ def collision_stage(ctx) -> None:
     idx = subsample(jt.times, COLLISION_DT)
     _say(ctx, f"checking collisions ({idx.size} poses, every {COLLISION_DT * 1e3:g} ms)")
     allowed = allowed_pairs(ctx.show, scene)
-    report = check_collisions(scene, jt.times[idx], jt.q[idx], allowed=allowed)
+    report = _check_in_parts(ctx, scene, jt.times[idx], jt.q[idx], allowed,
+                             check_collisions)
     ctx.collisions = report
     near = report.nearest_approach()
     ctx.report["collisions"] = {
@@ -385,6 +400,29 @@ def collision_stage(ctx) -> None:
     }
     report.raise_if_colliding()
     ctx.stages.append("collisions")
+
+
+#: Above this many poses the collision check runs in quarters, saying how far it got.
+_COLLISION_PART = 2000
+
+
+def _check_in_parts(ctx, scene, times, q, allowed, check):
+    """`check_collisions` over the poses, in quarters (with a progress message after
+    each) when there are many; the parts' reports joined (the same pairs in each)."""
+    import dataclasses
+
+    n = times.size
+    if n <= _COLLISION_PART or ctx.progress is None:
+        return check(scene, times, q, allowed=allowed)
+    edges = np.linspace(0, n, 5).astype(int)
+    parts = []
+    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        parts.append(check(scene, times[a:b], q[a:b], allowed=allowed))
+        _say(ctx, f"  collisions: {25 * (k + 1)} % ({b} of {n} poses)")
+    join = {name: np.concatenate([getattr(r, name) for r in parts])
+            for name in ("times", "self_clearance", "self_nearest", "cell_clearance",
+                         "cell_nearest")}
+    return dataclasses.replace(parts[0], **join)
 
 
 # ---------------------------------------------------------------------------- export
