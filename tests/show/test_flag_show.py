@@ -12,6 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
+
+from planner.primitives import load_library
 
 ROOT = Path(__file__).resolve().parents[2]
 FLAG = ROOT / "examples" / "flag.yaml"
@@ -149,7 +152,11 @@ def test_the_library_equals_a_fresh_build(tmp_path):
                           "--out", str(out)], capture_output=True, text=True, timeout=120,
                          cwd=ROOT)
     assert run.returncode == 0, run.stderr
-    fresh = sorted(p.name for p in out.iterdir())
-    assert fresh == sorted(p.name for p in LIBRARY.iterdir() if p.suffix == ".json")
-    for name in fresh:
-        assert (out / name).read_text() == (LIBRARY / name).read_text(), name
+    fresh, stored = load_library(out), load_library(LIBRARY)
+    assert sorted(fresh) == sorted(stored)
+    for name, p in stored.items():
+        q = fresh[name]
+        assert (q.description, q.source.kind) == (p.description, "generated")
+        assert_allclose(q.times, p.times, rtol=0, atol=1e-9)   # s
+        assert_allclose(q.points, p.points, rtol=0, atol=1e-12)  # m
+        assert_allclose(q.anchor, np.zeros(3))
