@@ -173,12 +173,14 @@ def run(args) -> int:
               f"points, extent {extent_m:.3f} m")
         print(f"fit error: rms {fit.rms_error * 1e3:.3f} mm, max {fit.max_error * 1e3:.3f} "
               f"mm, tolerance {fit.tolerance * 1e3:.3f} mm")
-        if args.recording is None and prim.num_via_points == len(WAVE_VIA_M):
-            # the fit against what generated the samples (the via points, z up, m)
-            gap_m = np.linalg.norm(prim.points - WAVE_VIA_M, axis=1).max()
-            gap_s = np.abs(prim.times - wave_trajectory().breaks).max()
-            print(f"generated via points recovered within {gap_m * 1e3:.2f} mm and "
-                  f"{gap_s * 1e3:.1f} ms")
+        if args.recording is None:
+            # the fit against the noise-free wave that generated the samples (m)
+            t = np.linspace(0.0, WAVE_DURATION_S, 2001)
+            truth = wave_trajectory().eval(t)
+            fitted = prim.trajectory().eval(np.clip(t - fit.primitive.source.start, 0.0,
+                                                    prim.duration))
+            gap_m = np.linalg.norm(fitted - truth, axis=1).max()
+            print(f"fit against the noise-free wave: max {gap_m * 1e3:.3f} mm")
         print(f"scale {scale:.4g} (largest extent in the show "
               f"{extent_m * scale:.3f} m)")
         show_path = write_show(out, out / "library", prim.name, scale)

@@ -82,13 +82,13 @@ def check_04(out):
 
 
 def check_05(out):
-    """Mocap show: the fit meets its tolerance (and, on the generated wave, finds the
-    via points that generated it), the ABB build passes the limits and writes a RAPID
+    """Mocap show: the fit meets its tolerance (and, on the generated wave, stays that
+    close to the noise-free motion that generated the samples), the ABB build passes the limits and writes a RAPID
     module with one move per 10 ms of the show."""
     rms, worst, tolerance = _numbers(_line(out, "fit error"))[:3]
     assert 0 < rms <= worst <= tolerance
-    if out.startswith("no recording given"):
-        assert _numbers(_line(out, "generated via points recovered"))[0] < 20  # mm
+    if out.startswith("no recording given"):  # within the tolerance + 3σ of the noise
+        assert _numbers(_line(out, "fit against the noise-free wave"))[0] <= tolerance + 0.9
     assert re.search(r"^built .* 3 item\(s\)", out, re.M)
     assert _numbers(_line(out, "  limit margins"))[0] < 1.0
     assert "MOCAP.mod" in _line(out, "  wrote")
