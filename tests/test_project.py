@@ -83,8 +83,8 @@ def check_04(out):
 
 def check_05(out):
     """Mocap show: the fit meets its tolerance (and, on the generated wave, stays that
-    close to the noise-free motion that generated the samples), the ABB build passes the limits and writes a RAPID
-    module with one move per 10 ms of the show."""
+    close to the noise-free motion that generated the samples), the ABB build passes the
+    limits and writes a RAPID module with one move per 10 ms of the show."""
     rms, worst, tolerance = _numbers(_line(out, "fit error"))[:3]
     assert 0 < rms <= worst <= tolerance
     if out.startswith("no recording given"):  # within the tolerance + 3σ of the noise
