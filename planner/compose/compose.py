@@ -9,8 +9,9 @@ Semantics (the choices the seed leaves open):
   except for letters (frame ``"writing_plane"`` with contact flags), whose entry and exit
   only place them: a connector there would drag the pen across the sheet.
 - Transitions, from the last via point of an item to the first of the next:
-  a *join* when the two are within JOIN_TOLERANCE (they merge into one via point, the
-  primitives run into each other through it; no segment, duration 0); a *lift* between
+  a *join* when the two are within JOIN_TOLERANCE and the transition's duration is not
+  fixed (they merge into one via point, the primitives run into each other through it; no
+  segment, duration 0; a fixed duration is kept, a hold in place); a *lift* between
   letters when not in contact (up ``lift`` along the sheet's normal, across, down: three
   segments through two raised via points, the up and down ones lasting
   LIFT_TIME_FACTOR · lift / s̄); otherwise one segment. Between letters a transition is
@@ -368,10 +369,15 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     rng = np.random.default_rng(seed)
     placed = [_place(it) for it in items]
     count = len(items)
-    # Joins: an exit and the next entry that (nearly) coincide become one via point.
+    # Joins: an exit and the next entry that (nearly) coincide become one via point —
+    # unless the user fixed the transition's duration (seconds or beats): then it is kept,
+    # a hold in place, never silently dropped.
     gaps = [float(np.linalg.norm(placed[k].points[0] - placed[k - 1].points[-1]))
             for k in range(1, count)]
-    join = np.array([g <= JOIN_TOLERANCE for g in gaps], dtype=bool)
+    fixed = [items[k].transition is not None and items[k].transition.mode == "fixed"
+             for k in range(1, count)]
+    join = np.array([g <= JOIN_TOLERANCE and not f for g, f in zip(gaps, fixed, strict=True)],
+                    dtype=bool)
     for p in placed:
         _vary(p, rng, variability)
     for k in np.flatnonzero(join) + 1:

@@ -211,6 +211,25 @@ def test_coincident_exit_and_entry_join(method, offset):
     np.testing.assert_allclose(c.trajectory.eval(c.via_times), c.via_points, atol=1e-12)
 
 
+@pytest.mark.parametrize("method", ["assembly", "approximated", "optimized"])
+def test_a_fixed_transition_between_coincident_points_is_kept_as_a_hold(method):
+    """Seconds or beats the user fixed are never dropped by a join: the arm holds still
+    for them (a show on a beat grid keeps its timing)."""
+    a, b = line(), line()
+    items = [Item(primitive=a), Item(primitive=b, transition=Transition(mode="fixed",
+                                                                        duration=0.5),
+                                     placement=Placement(
+                                         translation=a.points[-1] - a.anchor))]
+    c = compose(items, method=method)
+    assert c.transitions[0].shape == "segment"
+    assert c.transition_durations[0] == pytest.approx(0.5, rel=1e-12)
+    assert c.duration == pytest.approx(a.duration + b.duration + 0.5, rel=1e-12)
+    t0, t1 = c.item_spans[0][1], c.item_spans[1][0]
+    assert t1 - t0 == pytest.approx(0.5, rel=1e-12)
+    # A hold: the segment starts and ends at the same point.
+    np.testing.assert_allclose(c.trajectory.eval(t0), c.trajectory.eval(t1), atol=1e-12)
+
+
 @pytest.mark.parametrize("method", ["approximated", "optimized"])
 def test_nearly_coincident_points_outside_the_tolerance_last_the_minimum(method):
     from planner.compose.compose import JOIN_TOLERANCE, MIN_TRANSITION
