@@ -570,20 +570,29 @@ def _prune(fitter: _Fitter, tol: float, *, refit_ends: bool = False) -> None:
 
 def _refine(t, x, via_times, via_points, start, end, tol):
     """MJTO of the via times from the recorded ones; (kept, words, times)."""
-    from planner.mj import mjto
+    import warnings
 
-    try:
-        traj = mjto(via_points, float(t[-1]), start=start, end=end, times=via_times,
-                    method="newton")
-    except SolverError as exc:
-        return False, f"failed: {exc}", None
+    from planner.mj import MjtoStallWarning, mjto
+
+    # From the recorded times only (a refinement of them, not a global search); a stall
+    # is recorded in the result's words rather than printed as a warning.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MjtoStallWarning)
+        try:
+            traj = mjto(via_points, float(t[-1]), start=start, end=end, times=via_times,
+                        starts="given")
+        except SolverError as exc:
+            return False, f"failed: {exc}", None
+    stalled = any(issubclass(w.category, MjtoStallWarning) for w in caught)
+    note = " (MJTO stalled: times not certified optimal)" if stalled else ""
     refined_times = np.array(traj.breaks)
     refined_times[0], refined_times[-1] = 0.0, t[-1]
     err = float(np.max(np.linalg.norm(traj.eval(t) - x, axis=1)))
     if err <= tol:
-        return True, f"kept (max error {err:.3g} m <= tolerance {tol:.3g} m)", refined_times
+        return True, f"kept (max error {err:.3g} m <= tolerance {tol:.3g} m){note}", \
+            refined_times
     return False, (f"rejected: the refined times give a max error of {err:.3g} m > "
-                   f"tolerance {tol:.3g} m"), None
+                   f"tolerance {tol:.3g} m{note}"), None
 
 
 __all__ = ["ENDS", "FitResult", "default_tolerance", "fit_recording"]
