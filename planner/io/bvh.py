@@ -87,7 +87,8 @@ class _Lines:
         return tokens
 
 
-def _parse_joint(lines: _Lines, name: str, parent, joints: list, num_channels: list):
+def _open_with_offset(lines: _Lines) -> np.ndarray:
+    """The ``{`` and ``OFFSET x y z`` lines that open a joint or an End Site."""
     tokens = lines.expect("'{'")
     if tokens != ["{"]:
         raise lines.error("expected '{'", value=" ".join(tokens))
@@ -98,6 +99,11 @@ def _parse_joint(lines: _Lines, name: str, parent, joints: list, num_channels: l
         offset = np.array([float(v) for v in tokens[1:]])
     except ValueError:
         raise lines.error("OFFSET values must be numbers", value=" ".join(tokens)) from None
+    return offset
+
+
+def _parse_joint(lines: _Lines, name: str, parent, joints: list, num_channels: list):
+    offset = _open_with_offset(lines)
     index = len(joints)
     joint = Joint(name=name, parent=parent, offset=offset)
     joints.append(joint)
@@ -137,16 +143,7 @@ def _parse_joint(lines: _Lines, name: str, parent, joints: list, num_channels: l
 
 
 def _parse_end_site(lines: _Lines, parent: int, joints: list):
-    tokens = lines.expect("'{'")
-    if tokens != ["{"]:
-        raise lines.error("expected '{'", value=" ".join(tokens))
-    tokens = lines.expect("OFFSET")
-    if tokens[0].upper() != "OFFSET" or len(tokens) != 4:
-        raise lines.error("expected 'OFFSET x y z'", value=" ".join(tokens))
-    try:
-        offset = np.array([float(v) for v in tokens[1:]])
-    except ValueError:
-        raise lines.error("OFFSET values must be numbers", value=" ".join(tokens)) from None
+    offset = _open_with_offset(lines)
     tokens = lines.expect("'}'")
     if tokens != ["}"]:
         raise lines.error("expected '}' closing the End Site", value=" ".join(tokens))
