@@ -30,9 +30,13 @@ def violation_lines(report) -> list[str]:
     out = []
     for v in report.violations:
         unit, conv = _DEG[v.kind]
+        # Rates and torques have symmetric limits (|value| ≤ limit): shown as ±limit, not
+        # as a signed "max" bound that reads as a negative maximum.
+        limit = (f"±{conv(abs(v.limit)):.6g}" if v.bound == "max"
+                 else f"{conv(v.limit):.6g}")
         out.append(f"t={v.t_peak:.4f} s (from {v.t_start:.4f} to {v.t_end:.4f} s) "
                    f"J{v.joint} ({v.joint_name}) {v.kind} {v.bound}: "
-                   f"value {conv(v.value):.6g} {unit}, limit {conv(v.limit):.6g} {unit}")
+                   f"value {conv(v.value):.6g} {unit}, limit {limit} {unit}")
     return out
 
 

@@ -51,7 +51,7 @@ def test_a_too_fast_plan_is_refused_with_one_line_per_violation(arm, tmp_path, m
     for line, v in zip(lines, jt.report.violations, strict=True):
         assert f"t={v.t_peak:.4f} s" in line and f"J{v.joint} " in line
         assert f"value {np.degrees(v.value):.6g} deg/s" in line
-        assert f"limit {np.degrees(v.limit):.6g} deg/s" in line
+        assert f"limit ±{np.degrees(abs(v.limit)):.6g} deg/s" in line
     first = jt.report.first()
     assert info.value.time == first.t_start and info.value.joint == first.joint
     out = tmp_path / "build"

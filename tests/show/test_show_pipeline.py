@@ -379,7 +379,7 @@ def test_limits_section_adds_acceleration_and_torque_limits(tmp_path):
     j = int(np.argmax(peak)) + 1
     lines = [line for line in result.output.splitlines() if "acceleration max" in line]
     assert lines and all(f"J{j} " in line for line in lines)
-    assert f"limit {limit[j - 1]:.6g} deg/s²" in lines[0].replace("limit -", "limit ")
+    assert f"limit ±{limit[j - 1]:.6g} deg/s²" in lines[0]
     # With acceleration and torque limits given, everything is checked.
     roomy = copy_hey(tmp_path, [("ik: {mode: analytic", "limits: {acceleration: [1e5, 1e5,"
                                  " 1e5, 1e5, 1e5, 1e5], torque: [1e3, 1e3, 1e3, 1e3, 1e3,"
