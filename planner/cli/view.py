@@ -47,6 +47,10 @@ def command(source, port, html, out, force, quiet, verbose):
         raise click.UsageError("--port serves live; it cannot be combined with --html")
     if quiet and verbose:
         raise click.UsageError("--quiet and --verbose exclude each other")
+    if html is not None and Path(html).exists() and not force:
+        from planner.errors import InputError
+
+        raise InputError("exists; pass --force to replace it", name="--html", value=html)
     began = time.perf_counter()
     progress = progress_printer("view", quiet=quiet, verbose=verbose)
     temporary = None

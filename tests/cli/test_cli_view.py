@@ -43,6 +43,10 @@ def test_existing_html_needs_force(tmp_path):
     out.write_text("keep")
     result = run("view", tmp_path / "build", "--html", out)
     assert result.exit_code == 2 and "exists" in result.output
+    # The message names the option and the CLI flag, not the library's `force=True`, and
+    # comes before any work is done.
+    assert "--html: " in result.output and "force=True" not in result.output
+    assert "joint samples" not in result.output
     assert out.read_text() == "keep"
     assert run("view", tmp_path / "build", "--html", out, "--force").exit_code == 0
     assert out.read_text(encoding="utf-8") != "keep"
