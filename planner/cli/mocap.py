@@ -152,6 +152,14 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
         click.echo(f"{marker}: {len(gaps.unfilled)} gap(s) longer than {max_gap:g} s or at "
                    f"an end; the channel is split into {len(gaps.pieces)} piece(s)")
     t = rec.times
+    for option, value in (("--start", start), ("--end", end)):
+        if value is not None and not t[0] - 1e-9 <= value <= t[-1] + 1e-9:
+            raise InputError("lies outside the recording", name=option, value=value,
+                             valid=f"{t[0]:.6g} … {t[-1]:.6g} s from the first frame",
+                             source=str(file))
+    if start is not None and end is not None and not end > start:
+        raise InputError("must be after --start", name="--end", value=end,
+                         valid=f"> {start:g} s", source=str(file))
     segments, skipped = cut(rec, prepared, start=start, end=end, split=split,
                             min_duration=min_duration, threshold=threshold)
     for a, b in skipped:

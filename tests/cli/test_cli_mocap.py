@@ -178,6 +178,10 @@ def test_import_refuses_to_replace_without_force_and_plots(tmp_path):
     (["--marker", "hand", "--units", "m"], "the units given disagree"),
     (["--marker", "hand", "--cutoff", "-1"], "cutoff: must be a frequency in Hz, or 0"),
     (["--marker", "hand", "--end", "0.2"], "no segment left to fit"),
+    (["--marker", "hand", "--end", "30"],
+     "--end: lies outside the recording (got 30); valid: 0 … 2.99 s"),
+    (["--marker", "hand", "--start", "-1"], "--start: lies outside the recording"),
+    (["--marker", "hand", "--start", "2", "--end", "1"], "--end: must be after --start"),
 ])
 def test_import_errors_exit_2_and_name_the_problem(tmp_path, extra, message):
     path = tmp_path / "arm.trc"
