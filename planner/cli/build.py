@@ -32,8 +32,9 @@ def progress_printer(command: str, *, quiet: bool, verbose: bool):
 @click.option("--compare", is_flag=True,
               help="Also compose with every method (assembly, approximated, optimized, "
                    "mjto): their jerk costs and durations in report.json, compare.png.")
-@click.option("--speed", type=float, default=1.0, show_default=True,
-              help="Perform the show FACTOR times as fast (2: half the duration).")
+@click.option("--speed", type=float, default=1.0, show_default=True, metavar="FACTOR",
+              help="Perform the show FACTOR times as fast (2: half the duration; "
+                   "0 < FACTOR ≤ 100).")
 @click.option("--fit-limits", is_flag=True,
               help="Slow the show down (exact time scaling) until every checked joint "
                    "limit holds, instead of refusing it.")

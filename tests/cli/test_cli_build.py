@@ -444,3 +444,9 @@ def test_the_current_folder_is_refused(built, tmp_path, monkeypatch):
 
     with pytest.raises(InputError, match="cannot be the current folder"):
         write_outputs(".", {"a.txt": "a"}, force=True, replace=True)
+
+
+def test_help_names_the_speed_factor_and_its_range():
+    result = run("build", "--help")
+    assert result.exit_code == 0
+    assert "--speed FACTOR" in result.output and "0 < FACTOR ≤ 100" in result.output
