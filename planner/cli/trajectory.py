@@ -42,7 +42,7 @@ def command(points, duration, timing, method, dt, output, force):
     from planner.mj import chord_times, mjtf, mjto
 
     if output:  # before the solve: a bad output path must not cost a solve
-        files.check_output(output, force=force, inputs=[points])
+        files.check_output(output, force=force, inputs=[points], name="--output")
     table = read_table(points)
     axes = [c for c in table.columns if c != TIME_COLUMN]
     if not axes:
@@ -55,7 +55,7 @@ def command(points, duration, timing, method, dt, output, force):
             raise InputError("--timing file needs a 't' column", source=table.path)
         times = table.column(TIME_COLUMN)
         if duration is not None and abs(times[-1] - times[0] - duration) > 1e-9:
-            raise InputError("--duration disagrees with the file's times", name="duration",
+            raise InputError("disagrees with the file's times", name="--duration",
                              value=duration, valid=f"{times[-1] - times[0]:.9g} s (from 't')")
     elif duration is None:
         raise click.UsageError("--duration is required unless the file gives times")

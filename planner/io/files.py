@@ -16,8 +16,9 @@ from pathlib import Path
 from planner.errors import InputError
 
 
-def check_output(path, *, force: bool = False, inputs=()) -> Path:
-    """Checks that ``path`` may be written; returns it as a `Path`.
+def check_output(path, *, force: bool = False, inputs=(), name: str = "output") -> Path:
+    """Checks that ``path`` may be written; returns it as a `Path`. ``name`` is what
+    messages call it (a command passes its option, e.g. ``"--output"``).
 
     Raises:
         InputError: its folder does not exist, it is a folder, it is one of ``inputs``
@@ -26,17 +27,17 @@ def check_output(path, *, force: bool = False, inputs=()) -> Path:
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
-        raise InputError("the output folder does not exist", name="output",
+        raise InputError("the output folder does not exist", name=name,
                          value=str(parent), valid="an existing folder")
     if path.is_dir():
-        raise InputError("is a folder, not a file", name="output", value=str(path))
+        raise InputError("is a folder, not a file", name=name, value=str(path))
     for item in inputs:
         item = Path(item)
         if path.exists() and item.exists() and os.path.samefile(path, item):
-            raise InputError("would overwrite an input file", name="output",
+            raise InputError("would overwrite an input file", name=name,
                              value=str(path), valid="a path other than the inputs")
     if path.exists() and not force:
-        raise InputError("exists; pass --force to overwrite it", name="output",
+        raise InputError("exists; pass --force to overwrite it", name=name,
                          value=str(path))
     return path
 

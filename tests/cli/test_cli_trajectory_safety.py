@@ -24,7 +24,7 @@ def test_existing_output_is_refused_without_force(tmp_path, points):
     out.write_text("precious\n")
     result = run("trajectory", points, "-T", 2, "--timing", "chord", "-o", out)
     assert result.exit_code == 2
-    assert "exists; pass --force" in result.output
+    assert "--output: exists; pass --force" in result.output
     assert out.read_text() == "precious\n"
     result = run("trajectory", points, "-T", 2, "--timing", "chord", "-o", out, "--force")
     assert result.exit_code == 0, result.output
