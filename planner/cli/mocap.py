@@ -133,6 +133,8 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
                    tolerance, max_via_points, cutoff, max_gap, max_speed, reference, units,
                    up, plot, force, prefix):
     """Fit FILE's MARKER trajectory with minimum-jerk primitives and add them to LIBDIR."""
+    import numpy as np
+
     from planner.errors import InputError
     from planner.mocap import read_recording
     from planner.mocap.pipeline import cut, fit_span, names_for, prepare
@@ -225,9 +227,26 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
         click.echo(f"{prim.name:<24} {prim.duration:8.3f}s {prim.num_via_points:>4} "
                    f"{fit.rms_error * 1e3:7.2f} {fit.max_error * 1e3:7.2f} "
                    f"{fit.tolerance * 1e3:7.2f}  {'yes' if fit.capped else 'no'}")
+    # A wrong unit is not an error the file can show (numbers in metres read as mm fit
+    # well, at a thousandth of the size): say when the motion's size is not a person's.
+    extent = max(float(np.linalg.norm(np.nanmax(prepared.samples[a:b], axis=0)
+                                      - np.nanmin(prepared.samples[a:b], axis=0)))
+                 for _, _, a, b in results)
+    if not _PLAUSIBLE_EXTENT[0] <= extent <= _PLAUSIBLE_EXTENT[1]:
+        click.echo(f"note: {marker} spans {_length(extent)} (bounding-box diagonal), "
+                   f"not a person's motion; the file's numbers were read as "
+                   f"'{units or rec.units_in_file}': check the file's unit or --units")
     if any(fit.capped for _, fit, _, _ in results):
         click.echo("capped: the fit stopped at --max-via-points above the tolerance; raise "
                    "the cap, loosen --tolerance or split the recording")
+
+
+#: The size of a person's motion, m: a span outside it suggests a wrong length unit.
+_PLAUSIBLE_EXTENT = (0.01, 5.0)
+
+
+def _length(metres: float) -> str:
+    return f"{metres * 1e3:.3g} mm" if metres < 1 else f"{metres:.3g} m"
 
 
 def _plot(path: Path, t, raw, samples, prim, fit) -> None:

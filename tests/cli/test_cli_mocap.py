@@ -293,3 +293,19 @@ def test_max_speed_option_removes_glitches(tmp_path):
     fitted = prim.trajectory().eval(t)
     truth = hand @ np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]]).T / 1000   # y up → z up
     assert np.linalg.norm(fitted[80] - truth[80]) < 0.003
+
+
+@pytest.mark.parametrize("factor, span", [(1e-3, "mm"), (1e2, " m ")])
+def test_import_notes_a_motion_of_implausible_size(tmp_path, factor, span):
+    """Numbers in metres read as mm (or the reverse) fit well at the wrong size: the
+    summary says so, naming the unit the numbers were read in."""
+    t, hand = two_stroke_trc(tmp_path / "arm.trc")
+    scaled = tmp_path / "scaled.trc"
+    write_trc(scaled, ["hand"], hand * factor)
+    result = run("mocap", "import", scaled, "--marker", "hand", "--out", tmp_path / "lib")
+    assert result.exit_code == 0, result.output
+    note = [line for line in result.output.splitlines() if line.startswith("note:")]
+    assert len(note) == 1 and span in note[0] and "read as 'mm'" in note[0], result.output
+    plain = run("mocap", "import", tmp_path / "arm.trc", "--marker", "hand", "--out",
+                tmp_path / "lib2")
+    assert plain.exit_code == 0 and "note:" not in plain.output
