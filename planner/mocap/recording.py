@@ -136,9 +136,11 @@ def unit_scale(units, *, source: str | None = None, name: str = "units") -> tupl
         if key in UNIT_SCALES:
             return key, UNIT_SCALES[key]
         try:
-            return unit_scale(float(key), source=source, name=name)
+            number = float(key)
         except ValueError:
             pass
+        else:  # outside the try: its InputError (a ValueError) must not be swallowed
+            return unit_scale(number, source=source, name=name)
     raise InputError("unknown length unit", name=name, value=units,
                      valid=", ".join(UNIT_SCALES) + ", or metres per unit as a number",
                      source=source)

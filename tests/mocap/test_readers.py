@@ -381,6 +381,9 @@ def test_suffix_units_and_up_arguments(tmp_path):
     for bad in ("furlong", -1.0, 0):
         with pytest.raises(InputError, match="units"):
             unit_scale(bad)
+    for bad in ("0", "-2", "nan"):   # a number, but not a positive one: said so
+        with pytest.raises(InputError, match="must be a positive number of metres per unit"):
+            unit_scale(bad)
     path = tmp_path / "tiny.bvh"
     path.write_bytes(TINY_BVH.encode())
     with pytest.raises(InputError, match="up.*valid: x, y, z"):
