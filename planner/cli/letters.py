@@ -29,11 +29,15 @@ def fonts():
         click.echo(name)
 
 
+#: Largest cap height, m (as a show's `sequence[].height`): a larger one is a unit slip.
+MAX_HEIGHT = 1.0
+
+
 @group.command("build")
 @click.option("--font", default="scripts", show_default=True,
               help="Hershey font name (see 'planner letters fonts').")
 @click.option("--height", type=float, required=True,
-              help="Cap height in metres (baseline to cap line of the font).")
+              help="Cap height in metres (baseline to cap line of the font; 0 < M ≤ 1).")
 @click.option("--out", "out", type=click.Path(file_okay=False), required=True,
               help="Library folder to write.")
 @click.option("--lift", type=float, default=None,
@@ -80,6 +84,10 @@ def build(font, height, out, lift, speed, smoothing, chars, force):
                          "into it", name="--out", value=str(out))
     if not chars:
         raise InputError("no characters to build", name="--chars", value=chars)
+    if not 0 < height <= MAX_HEIGHT:   # NaN fails too; the show's letter heights agree
+        raise InputError("out of range", name="--height", value=height,
+                         valid=f"> 0 and ≤ {MAX_HEIGHT:g} m (a cap height in metres: "
+                               "0.04 for 4 cm)")
     loaded = load_font(font)
     todo = list(dict.fromkeys(chars))
     for char in todo:

@@ -80,7 +80,10 @@ def test_bad_input_exits_2(tmp_path):
                           (["--height", "0.04", "--font", "nope"], "unknown font"),
                           (["--height", "0.04", "--chars", "aé"], "no such glyph"),
                           (["--height", "0.04", "--lift", "-1"], "lift"),
-                          (["--height", "0.04", "--chars", ""], "no characters")]:
+                          (["--height", "0.04", "--chars", ""], "no characters"),
+                          # millimetres typed for metres: 40 m letters, refused
+                          (["--height", "40"], "--height: out of range (got 40); "
+                                               "valid: > 0 and ≤ 1 m")]:
         result = run("letters", "build", "--out", out, *args)
         assert result.exit_code == 2, args
         assert message in result.output, (args, result.output)
