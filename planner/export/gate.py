@@ -90,7 +90,8 @@ class SlowDown:
             return "within every checked limit: no slow-down needed"
         return (f"slowed down {self.factor:.4g}× (durations × {self.factor:.4g}, "
                 f"+{100 * (self.factor - 1):.1f} %) to fit {len(self.before.violations)} "
-                f"violation(s); {len(self.evaluations)} mappings")
+                f"violation(s); {len(self.evaluations)} slow-downs tried, each re-mapped "
+                "and re-checked")
 
 
 def fit_limits(remap: Callable[[float], object], *, max_factor: float = 20.0,

@@ -84,6 +84,7 @@ def test_speed_limits_fit_by_their_peak_ratio(arm):
     assert fit.joint_trajectory.times[-1] == pytest.approx(FAST * fit.factor, abs=2e-3)
     assert not remap(fit.factor / (1 + 2e-3)).report.ok       # the smallest, within rtol
     assert "slowed down" in fit.summary()
+    assert f"{len(fit.evaluations)} slow-downs tried, each re-mapped" in fit.summary()
 
 
 def test_acceleration_limits_fit_by_the_square_root_of_their_ratio():
