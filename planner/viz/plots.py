@@ -176,6 +176,9 @@ def plot_joints(path, times, q, qd, tau, limits, violations: Iterable = ()) -> P
                         transform=ax.transAxes, color=LIMIT_COLOR)
                 continue
             ax.plot(t, data[:, j], color="#1f77b4", lw=1)
+            # Small values (a wrist's 1e-4 N·m) as a ×10ⁿ offset above the panel: plain
+            # labels such as '−0.000150' run into the panel on their left.
+            ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useMathText=True)
             for bound in _bounds(lim, kind, j):
                 ax.axhline(bound, color=LIMIT_COLOR, ls="--", lw=1)
             if col == 0:

@@ -135,3 +135,25 @@ def test_plots_module_does_not_import_matplotlib_at_import():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_joints_tick_labels_stay_in_their_column(tmp_path, monkeypatch):
+    """Tiny torques (a wrist joint's 2e-4 N·m) are written with an offset/exponent, not as
+    long labels such as '−0.000150' that run into the plot on their left."""
+    t, q, qd, tau = joint_data()
+    tau = tau.copy()
+    tau[:, 5] = -2e-4 + 5e-5 * np.sin(3 * t)
+    figures = []
+    save = plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path: (figures.append(fig),
+                                                           save(fig, path))[1])
+    plots.plot_joints(tmp_path / "j.png", t, q, qd, tau, None)
+    fig, = figures
+    renderer = fig.canvas.get_renderer()
+    axes = np.array(fig.axes).reshape(-1, 3)
+    for row in axes:
+        for left, ax in zip(row[:-1], row[1:], strict=True):
+            right_edge = left.get_window_extent(renderer).x1
+            for label in ax.get_yticklabels():
+                if label.get_visible() and label.get_text():
+                    assert label.get_window_extent(renderer).x0 > right_edge, label
