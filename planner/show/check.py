@@ -61,7 +61,7 @@ class CheckResult:
         n_via = sum(it.primitive.num_via_points for it in self.items.items)
         libs = ", ".join(f"{k} ({len(v)} primitives)" for k, v in show.primitives.items())
         return (f"{show.file}: ok: {show.robot}, {len(show.sequence)} sequence item(s) → "
-                f"{n_items} primitive(s), {n_via} via points, {max(n_items - 1, 0)} "
+                f"{n_items} primitive(s), {n_via} primitive via points, {max(n_items - 1, 0)} "
                 f"transition(s), method {show.method}; libraries {libs or '(none)'}; "
                 f"reach margin {self.reach.margin * 1e3:.0f} mm (at "
                 f"sequence[{self.reach.worst[0]}] {self.reach.worst[1]!r})")
