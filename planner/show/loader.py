@@ -415,6 +415,7 @@ class _Context:
         self.check_orientation(show.orientation)
         self.check_cell(show.cell)
         self.check_outputs(show.outputs)
+        self.check_program(robot, show.outputs)
         return dataclasses.replace(
             show, robot=robot, libraries=types.MappingProxyType(libraries),
             primitives=types.MappingProxyType(primitives), file=str(self.path),
@@ -591,6 +592,26 @@ class _Context:
         if outputs.formats is not None and len(set(outputs.formats)) != len(outputs.formats):
             self.error("a format is listed twice", key="outputs.formats",
                        value=list(outputs.formats))
+
+    def check_program(self, robot: str, outputs) -> None:
+        """What the export stage would refuse after the solve, said by the check: a
+        program format of another controller, a program name the controller rejects."""
+        from planner.export.conventions import CONTROLLERS
+        from planner.export.tp import NAME as FANUC_NAME
+
+        entry = CONTROLLERS.get(robot)
+        kind = None if entry is None else entry.kind
+        program_format = {"fanuc": "tp", "abb": "rapid"}.get(kind)
+        for k, f in enumerate(outputs.formats or ()):
+            if f in ("tp", "rapid") and f != program_format:
+                self.error(f"'{f}' is not a program for the {robot} controller",
+                           key=f"outputs.formats[{k}]", value=f,
+                           valid=", ".join(repr(x) for x in (program_format, "xml", "joints")
+                                           if x))
+        if kind == "fanuc" and outputs.program and not FANUC_NAME.fullmatch(outputs.program):
+            self.error("not a FANUC program name", key="outputs.program",
+                       value=outputs.program,
+                       valid="1–8 characters: an uppercase letter, then A–Z, 0–9 or _")
 
 
 def schema_fields(cls) -> dict[str, tuple[Any, Spec, bool]]:

@@ -380,7 +380,8 @@ class Outputs:
     step: float = setting(0.01, doc="sampling step of trajectory.csv and joints.csv",
                           unit="s", low=1e-4, high=1.0)
     program: str | None = setting(None, doc="controller program / module name (default: "
-                                  "the show file's name)", pattern=PROGRAM_PATTERN)
+                                  "the show file's name in capitals, cut to 8 characters "
+                                  "for FANUC)", pattern=PROGRAM_PATTERN)
     formats: tuple[str, ...] | None = setting(
         None, doc="programs and files the export stage writes (default: the robot's "
         "controller program, xml and joints)", choices=FORMATS)
@@ -451,7 +452,9 @@ class Show:
 
         stem = Path(self.file).stem if self.file else "show"
         name = re.sub(r"[^A-Za-z0-9_]", "_", stem).upper()
-        return (name if name[:1].isalpha() else "P" + name)[:36]
+        # FANUC TP names have at most 8 characters, RAPID module names 36.
+        longest = 8 if self.robot == "fanuc_lrmate200ic" else 36
+        return (name if name[:1].isalpha() else "P" + name)[:longest]
 
 
 #: Sections in the order of the reference, with their key paths.

@@ -88,3 +88,30 @@ def test_missing_file_exit_2(tmp_path):
     result = run("check", str(tmp_path / "none.yaml"))
     assert result.exit_code == 2
     assert "no such show file" in result.output
+
+
+def test_program_format_and_name_the_export_would_refuse_are_found_by_check(folder):
+    """Known without solving, so `check` says it (with the line), not the build after the
+    solve: RAPID for a FANUC arm, a TP name longer than 8 characters."""
+    path = write_show(folder, SMALL + "outputs:\n  program: HEYTHEREWORLD\n"
+                                      "  formats: [rapid, xml]\n")
+    result = run("check", str(path))
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()[1:]
+    assert len(lines) == 2, result.output
+    assert ":16: outputs.program: not a FANUC program name (got 'HEYTHEREWORLD')" in lines[0]
+    assert (":17: outputs.formats[0]: 'rapid' is not a program for the fanuc_lrmate200ic "
+            "controller") in lines[1]
+
+
+def test_a_long_show_file_name_gives_a_valid_fanuc_program_name(folder):
+    """Without outputs.program the name comes from the file's: cut to TP's 8 characters
+    (a file named my_letters.yaml must not make the build fail at its export stage)."""
+    from planner.export.tp import validate_name
+    from planner.show import load_show
+
+    show = load_show(write_show(folder, SMALL, name="my_letters.yaml"))
+    assert show.program_name == "MY_LETTE" and validate_name(show.program_name)
+    abb = load_show(write_show(folder, SMALL.replace("fanuc_lrmate200ic", "abb_irb120"),
+                               name="my_letters_on_the_abb.yaml"))
+    assert abb.program_name == "MY_LETTERS_ON_THE_ABB"

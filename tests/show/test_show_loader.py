@@ -98,8 +98,8 @@ def test_lines_are_kept_for_later_stages(lib_dir):
 def test_program_name_defaults_to_the_file_name(lib_dir):
     show = load_show(write_show(lib_dir, SMALL, name="my-show.yaml"))
     assert show.program_name == "MY_SHOW"
-    show = load_show(write_show(lib_dir, SMALL + "outputs: {program: Hey1}\n"))
-    assert show.program_name == "Hey1"
+    show = load_show(write_show(lib_dir, SMALL + "outputs: {program: HEY1}\n"))
+    assert show.program_name == "HEY1"
 
 
 def test_poses_against_drake_roll_pitch_yaw(lib_dir):
