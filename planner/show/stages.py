@@ -61,6 +61,13 @@ def load_robot(show):
     return robots.load(show.robot).with_tcp(show.tool.X_FT)
 
 
+def _at(show, key: str) -> str:
+    """``file:line`` of ``key`` in the show file (or of its nearest enclosing key), for
+    the messages of stages that run after the loader."""
+    line = show.line(key)
+    return show.file if line is None else f"{show.file}:{line}"
+
+
 def controller_kind(robot_name: str) -> str | None:
     """``"fanuc"`` or ``"abb"`` for a built-in robot, ``None`` for another model (no
     controller convention: no program, only the data files)."""
@@ -105,10 +112,11 @@ def orientation_of(show, X_BW, speed: float, duration: float):
     times = [k.time / speed for k in o.keys]
     for i, t in enumerate(times):
         if t > duration * (1 + 1e-12):
-            raise InputError("key orientation after the end of the show", name=
-                             f"orientation.keys[{i}].time", value=o.keys[i].time,
+            key = f"orientation.keys[{i}].time"
+            raise InputError("key orientation after the end of the show", name=key,
+                             value=o.keys[i].time,
                              valid=f"≤ {duration * speed:.6g} s (the show's duration "
-                             "before --speed)", source=show.file)
+                             "before --speed)", source=_at(show, key))
     R = [R_BW @ _rotation_rpy(k.rpy) for k in o.keys]
     if times[0] > 0:
         times, R = [0.0, *times], [R[0], *R]
@@ -450,7 +458,7 @@ def export_stage(ctx) -> None:
                              name="outputs.formats", value=f,
                              valid=", ".join(repr(x) for x in (program_format, "xml",
                                                                "joints") if x),
-                             source=show.file)
+                             source=_at(show, "outputs.formats"))
     check_exportable(jt)
     _say(ctx, "exporting")
     name = show.program_name

@@ -318,6 +318,10 @@ def test_a_key_after_the_end_is_located(tmp_path):
                                 "[205, 0, 10]}\n")])
     result = run("build", show, "--out", tmp_path / "out")
     assert result.exit_code == 2 and "orientation.keys[1].time" in result.output
+    # ... with its line, as the loader's messages (found after the composition)
+    line = 1 + Path(show).read_text(encoding="utf-8").splitlines().index(
+        "    - {time: 30, rpy: [205, 0, 10]}")
+    assert f"{Path(show).name}:{line}: orientation.keys[1].time" in result.output
 
 
 def test_rmr_mode_is_mixed_ik_with_rmr_everywhere(tmp_path):
