@@ -544,13 +544,14 @@ def plots_stage(ctx) -> None:
         p, ctx.joints, ctx.limits))
     if ctx.compared:
         results = {}
+        # The paths in the workspace frame W (a text reads left to right, as on the
+        # sheet); speeds are the same in any frame.
         for method, other in ctx.compared.items():
-            tr = ctx.transform(other.trajectory)
-            tm, vm = tr.sample(ctx.show.outputs.step, derivatives=1)
+            tm, vm = other.trajectory.sample(ctx.show.outputs.step, derivatives=1)
             results[method] = (tm - tm[0], vm[0], np.linalg.norm(vm[1], axis=1),
                                float(other.jerk_cost))
-        ctx.files["compare.png"] = _plot_bytes("compare.png",
-                                               lambda p: plot_compare(p, results))
+        ctx.files["compare.png"] = _plot_bytes(
+            "compare.png", lambda p: plot_compare(p, results, frame="W"))
     ctx.stages.append("plots")
 
 

@@ -100,13 +100,14 @@ def plot_tcp(path, times, pos, vel, acc, jerk, via_times=None) -> Path:
     return _save(fig, path)
 
 
-def plot_compare(path, results: Mapping) -> Path:
+def plot_compare(path, results: Mapping, *, frame: str = "") -> Path:
     """Composition methods side by side (seed Fig. 4.8–4.13): x–y path and speed profile.
 
     Args:
         path: the PNG to write.
         results: dict method name → ``(times (N,) s, pos (N, ≥2) m, speed (N,) m/s,
             jerk_cost)`` (jerk cost J = ½∫‖x⃛‖²dt in m²/s⁵, shown in the legend).
+        frame: the frame of ``pos`` for the path's title and axes (e.g. ``"W"``), or "".
     """
     if not isinstance(results, Mapping) or not results:
         raise InputError("must be a non-empty dict name → (times, pos, speed, jerk_cost)",
@@ -132,10 +133,11 @@ def plot_compare(path, results: Mapping) -> Path:
         label = f"{name} (J = {cost:.4g} m²/s⁵)"
         line, = ax_path.plot(p[:, 0], p[:, 1], label=label)
         ax_speed.plot(t, s, color=line.get_color(), label=label)
-    ax_path.set_xlabel("x (m)")
-    ax_path.set_ylabel("y (m)")
+    sub = f"$_{{{frame}}}$" if frame else ""
+    ax_path.set_xlabel(f"x{sub} (m)")
+    ax_path.set_ylabel(f"y{sub} (m)")
     ax_path.set_aspect("equal", adjustable="datalim")
-    ax_path.set_title("path")
+    ax_path.set_title(f"path in frame {frame} (x–y)" if frame else "path")
     ax_speed.set_xlabel("t (s)")
     ax_speed.set_ylabel("speed (m/s)")
     ax_speed.set_title("speed profile")

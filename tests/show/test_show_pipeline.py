@@ -439,3 +439,23 @@ def test_collisions_checked_in_parts_equal_one_check(hey, monkeypatch):
                  "cell_nearest"):
         assert np.array_equal(getattr(parts, name), getattr(whole, name)), name
     assert parts.nearest_approach() == whole.nearest_approach()
+
+
+def test_compare_plot_draws_the_paths_on_the_sheet(tmp_path, monkeypatch):
+    """compare.png's paths are in the workspace frame W (the sheet: "hey" reads left to
+    right, as written), not in the base frame where the text runs along −y."""
+    from planner.viz import plots
+
+    seen = {}
+    real = plots.plot_compare
+
+    def spy(path, results, **kwargs):
+        seen.update(results=results, **kwargs)
+        return real(path, results, **kwargs)
+    monkeypatch.setattr(plots, "plot_compare", spy)
+    build_show(load_show(HEY), tmp_path / "out", compare=True, preview=False)
+    assert seen["frame"] == "W" and set(seen["results"]) >= {"optimized", "mjto"}
+    for _, pos, _, _ in seen["results"].values():
+        assert pos[:, 0].min() > 0 and pos[:, 0].max() < 0.297       # on the A4 sheet
+        assert pos[:, 1].min() > 0 and pos[:, 1].max() < 0.21
+        assert pos[-1, 0] - pos[0, 0] > 0.05                          # written rightwards
