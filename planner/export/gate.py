@@ -26,9 +26,10 @@ _POWER = {"velocity": 1.0, "acceleration": 2.0, "torque": 2.0}
 
 
 def violation_lines(report) -> list[str]:
-    """One line per violation of a `LimitReport`: time, joint, kind, value, limit."""
+    """One line per violation of a `LimitReport`: time, joint, kind, value, limit; in
+    time order (the first is the one an error's time and joint name, `LimitReport.first`)."""
     out = []
-    for v in report.violations:
+    for v in sorted(report.violations, key=lambda v: (v.t_start, v.joint)):
         unit, conv = _DEG[v.kind]
         # Rates and torques have symmetric limits (|value| ≤ limit): shown as ±limit, not
         # as a signed "max" bound that reads as a negative maximum.

@@ -48,7 +48,9 @@ def test_a_too_fast_plan_is_refused_with_one_line_per_violation(arm, tmp_path, m
     message = str(info.value)
     lines = message.split("\n")[1:]
     assert len(lines) == len(jt.report.violations) >= 1
-    for line, v in zip(lines, jt.report.violations, strict=True):
+    in_time_order = sorted(jt.report.violations, key=lambda v: (v.t_start, v.joint))
+    assert in_time_order[0] == jt.report.first()     # the one the error's time names
+    for line, v in zip(lines, in_time_order, strict=True):
         assert f"t={v.t_peak:.4f} s" in line and f"J{v.joint} " in line
         assert f"value {np.degrees(v.value):.6g} deg/s" in line
         assert f"limit ±{np.degrees(abs(v.limit)):.6g} deg/s" in line
