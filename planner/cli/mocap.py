@@ -37,7 +37,7 @@ def group():
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
 @_units_option
 @_up_option
-@click.option("--max-gap", type=float, default=0.1, show_default=True,
+@click.option("--max-gap", type=click.FloatRange(min=0), default=0.1, show_default=True,
               help="Gaps up to this many seconds count as fillable.")
 @handle_errors
 def list_command(file, units, up, max_gap):
@@ -102,20 +102,22 @@ def list_command(file, units, up, max_gap):
 @click.option("--split", type=click.Choice(["none", "auto"]), default="none",
               show_default=True,
               help="auto: cut at speed minima (pauses) into several primitives.")
-@click.option("--min-duration", type=float, default=0.3, show_default=True,
+@click.option("--min-duration", type=click.FloatRange(min=0), default=0.3, show_default=True,
               help="Shortest segment with --split auto, s.")
-@click.option("--threshold", type=float, default=0.1, show_default=True,
+@click.option("--threshold", type=click.FloatRange(0, 1, min_open=True, max_open=True),
+              default=0.1, show_default=True,
               help="Pause speed with --split auto, as a fraction of the peak speed.")
-@click.option("--tolerance", type=float, default=None,
+@click.option("--tolerance", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Fit tolerance on the max error, m (default max(2 mm, 1 % of the "
                    "motion's extent)).")
-@click.option("--max-via-points", type=int, default=100, show_default=True,
+@click.option("--max-via-points", type=click.IntRange(min=2), default=100,
+              show_default=True,
               help="Cap on the via points of one primitive.")
 @click.option("--cutoff", type=float, default=6.0, show_default=True,
               help="Low-pass cut-off, Hz (zero-phase Butterworth, order 4); 0: no filter.")
-@click.option("--max-gap", type=float, default=0.1, show_default=True,
+@click.option("--max-gap", type=click.FloatRange(min=0), default=0.1, show_default=True,
               help="Longest gap filled by a spline, s; longer gaps split the channel.")
-@click.option("--max-speed", type=float, default=None,
+@click.option("--max-speed", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Treat both samples of any step faster than this (m/s) as a gap "
                    "(glitches, marker swaps, pose jumps).")
 @click.option("--reference", default=None,

@@ -309,3 +309,20 @@ def test_import_notes_a_motion_of_implausible_size(tmp_path, factor, span):
     plain = run("mocap", "import", tmp_path / "arm.trc", "--marker", "hand", "--out",
                 tmp_path / "lib2")
     assert plain.exit_code == 0 and "note:" not in plain.output
+
+
+@pytest.mark.parametrize("option, value, allowed", [
+    ("--max-via-points", "1", "x>=2"), ("--tolerance", "0", "x>0"),
+    ("--threshold", "2", "0<x<1"), ("--max-gap", "-1", "x>=0"),
+    ("--max-speed", "0", "x>0"), ("--min-duration", "-1", "x>=0"),
+])
+def test_import_option_out_of_range_names_the_option(tmp_path, option, value, allowed):
+    """The option as typed (not the library's parameter name), with its range, before any
+    file is read; a negative --min-duration was accepted silently."""
+    path = tmp_path / "arm.trc"
+    two_stroke_trc(path)
+    result = run("mocap", "import", path, "--marker", "hand", "--out", tmp_path / "lib",
+                 option, value)
+    assert result.exit_code == 2
+    assert f"'{option}'" in result.output and allowed in result.output, result.output
+    assert not (tmp_path / "lib").exists()
