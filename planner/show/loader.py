@@ -427,8 +427,10 @@ class _Context:
         valid = f"one of {', '.join(schema.ROBOTS)} or the path of a .urdf/.sdf file"
         path = (self.folder / robot)
         if path.suffix.lower() not in (".urdf", ".sdf"):
-            near = difflib.get_close_matches(robot, schema.ROBOTS, n=1, cutoff=0.6)
-            hint = f" (did you mean '{near[0]}'?)" if near else ""
+            # Case-blind ('ABB_IRB120' is a near miss too); names are case-sensitive.
+            lower = {r.lower(): r for r in schema.ROBOTS}
+            near = difflib.get_close_matches(robot.lower(), list(lower), n=1, cutoff=0.6)
+            hint = f" (did you mean '{lower[near[0]]}'?)" if near else ""
             self.error(f"unknown robot{hint}", key="robot", value=robot, valid=valid)
             return robot
         if not path.is_file():

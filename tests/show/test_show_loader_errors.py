@@ -23,6 +23,8 @@ CASES = [
     ("missing-sequence", HEAD, "sequence", 1, ["missing required key 'sequence'"]),
     ("robot-unknown", "robot: fanuc_lrmate200\nlibraries:\n  lib: lib\n" + SEQ, "robot", 1,
      ["unknown robot", "did you mean 'fanuc_lrmate200ic'", "abb_irb120"]),
+    ("robot-wrong-case", "robot: ABB_IRB120\nlibraries:\n  lib: lib\n" + SEQ, "robot", 1,
+     ["unknown robot", "did you mean 'abb_irb120'"]),
     ("robot-missing-model-file", "robot: models/arm.urdf\nlibraries:\n  lib: lib\n" + SEQ,
      "robot", 1, ["no such robot model file", ".urdf/.sdf"]),
     ("robot-list", "robot: [fanuc]\nlibraries:\n  lib: lib\n" + SEQ, "robot", 1,
