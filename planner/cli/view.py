@@ -68,11 +68,13 @@ def command(source, port, html, out, force, quiet, verbose):
             result = build_show(load_show(folder), out, force=force, progress=progress,
                                 plots=False, preview=False)
             if not quiet:
-                click.echo(f"built {source} → {out} in {result.seconds:.1f} s")
+                where = "a temporary folder (removed afterwards)" if temporary else out
+                click.echo(f"built {source} → {where} in {result.seconds:.1f} s")
             folder = Path(out)
         build = load_build(folder)
         if not quiet:
-            click.echo(f"{folder}: {build.robot}, {build.times.size} joint samples over "
+            click.echo(f"{source if temporary else folder}: {build.robot}, "
+                       f"{build.times.size} joint samples over "
                        f"{build.times[-1] - build.times[0]:.3f} s"
                        + (f"; not found: {', '.join(build.missing)}" if build.missing
                           else ""))

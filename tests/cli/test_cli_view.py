@@ -94,6 +94,10 @@ def test_a_show_file_is_built_then_previewed(tmp_path):
     assert quiet.exit_code == 0 and quiet.output == ""
     assert (tmp_path / "q.html").stat().st_size > 1e5
     assert set(Path(tempfile.gettempdir()).glob("planner-view-*")) == before
+    # Not quiet: the temporary folder is not printed as if it stayed.
+    said = run("view", HEY, "--html", tmp_path / "s.html")
+    assert said.exit_code == 0 and "planner-view-" not in said.output
+    assert f"built {HEY} → a temporary folder (removed afterwards)" in said.output
 
 
 def test_a_show_that_fails_to_build_is_an_error(tmp_path):
