@@ -37,7 +37,7 @@ def group():
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
 @_units_option
 @_up_option
-@click.option("--max-gap", type=float, default=0.1, show_default=True,
+@click.option("--max-gap", type=click.FloatRange(min=0), default=0.1, show_default=True,
               help="Gaps up to this many seconds count as fillable.")
 @handle_errors
 def list_command(file, units, up, max_gap):
@@ -102,20 +102,22 @@ def list_command(file, units, up, max_gap):
 @click.option("--split", type=click.Choice(["none", "auto"]), default="none",
               show_default=True,
               help="auto: cut at speed minima (pauses) into several primitives.")
-@click.option("--min-duration", type=float, default=0.3, show_default=True,
+@click.option("--min-duration", type=click.FloatRange(min=0), default=0.3, show_default=True,
               help="Shortest segment with --split auto, s.")
-@click.option("--threshold", type=float, default=0.1, show_default=True,
+@click.option("--threshold", type=click.FloatRange(0, 1, min_open=True, max_open=True),
+              default=0.1, show_default=True,
               help="Pause speed with --split auto, as a fraction of the peak speed.")
-@click.option("--tolerance", type=float, default=None,
+@click.option("--tolerance", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Fit tolerance on the max error, m (default max(2 mm, 1 % of the "
                    "motion's extent)).")
-@click.option("--max-via-points", type=int, default=100, show_default=True,
+@click.option("--max-via-points", type=click.IntRange(min=2), default=100,
+              show_default=True,
               help="Cap on the via points of one primitive.")
 @click.option("--cutoff", type=float, default=6.0, show_default=True,
               help="Low-pass cut-off, Hz (zero-phase Butterworth, order 4); 0: no filter.")
-@click.option("--max-gap", type=float, default=0.1, show_default=True,
+@click.option("--max-gap", type=click.FloatRange(min=0), default=0.1, show_default=True,
               help="Longest gap filled by a spline, s; longer gaps split the channel.")
-@click.option("--max-speed", type=float, default=None,
+@click.option("--max-speed", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Treat both samples of any step faster than this (m/s) as a gap "
                    "(glitches, marker swaps, pose jumps).")
 @click.option("--reference", default=None,
@@ -133,6 +135,8 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
                    tolerance, max_via_points, cutoff, max_gap, max_speed, reference, units,
                    up, plot, force, prefix):
     """Fit FILE's MARKER trajectory with minimum-jerk primitives and add them to LIBDIR."""
+    import numpy as np
+
     from planner.errors import InputError
     from planner.mocap import read_recording
     from planner.mocap.pipeline import cut, fit_span, names_for, prepare
@@ -152,6 +156,14 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
         click.echo(f"{marker}: {len(gaps.unfilled)} gap(s) longer than {max_gap:g} s or at "
                    f"an end; the channel is split into {len(gaps.pieces)} piece(s)")
     t = rec.times
+    for option, value in (("--start", start), ("--end", end)):
+        if value is not None and not t[0] - 1e-9 <= value <= t[-1] + 1e-9:
+            raise InputError("lies outside the recording", name=option, value=value,
+                             valid=f"{t[0]:.6g} … {t[-1]:.6g} s from the first frame",
+                             source=str(file))
+    if start is not None and end is not None and not end > start:
+        raise InputError("must be after --start", name="--end", value=end,
+                         valid=f"> {start:g} s", source=str(file))
     segments, skipped = cut(rec, prepared, start=start, end=end, split=split,
                             min_duration=min_duration, threshold=threshold)
     for a, b in skipped:
@@ -217,9 +229,26 @@ def import_command(file, marker, out, start, end, split, min_duration, threshold
         click.echo(f"{prim.name:<24} {prim.duration:8.3f}s {prim.num_via_points:>4} "
                    f"{fit.rms_error * 1e3:7.2f} {fit.max_error * 1e3:7.2f} "
                    f"{fit.tolerance * 1e3:7.2f}  {'yes' if fit.capped else 'no'}")
+    # A wrong unit is not an error the file can show (numbers in metres read as mm fit
+    # well, at a thousandth of the size): say when the motion's size is not a person's.
+    extent = max(float(np.linalg.norm(np.nanmax(prepared.samples[a:b], axis=0)
+                                      - np.nanmin(prepared.samples[a:b], axis=0)))
+                 for _, _, a, b in results)
+    if not _PLAUSIBLE_EXTENT[0] <= extent <= _PLAUSIBLE_EXTENT[1]:
+        click.echo(f"note: {marker} spans {_length(extent)} (bounding-box diagonal), "
+                   f"not a person's motion; the file's numbers were read as "
+                   f"'{units or rec.units_in_file}': check the file's unit or --units")
     if any(fit.capped for _, fit, _, _ in results):
         click.echo("capped: the fit stopped at --max-via-points above the tolerance; raise "
                    "the cap, loosen --tolerance or split the recording")
+
+
+#: The size of a person's motion, m: a span outside it suggests a wrong length unit.
+_PLAUSIBLE_EXTENT = (0.01, 5.0)
+
+
+def _length(metres: float) -> str:
+    return f"{metres * 1e3:.3g} mm" if metres < 1 else f"{metres:.3g} m"
 
 
 def _plot(path: Path, t, raw, samples, prim, fit) -> None:

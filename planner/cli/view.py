@@ -47,6 +47,10 @@ def command(source, port, html, out, force, quiet, verbose):
         raise click.UsageError("--port serves live; it cannot be combined with --html")
     if quiet and verbose:
         raise click.UsageError("--quiet and --verbose exclude each other")
+    if html is not None and Path(html).exists() and not force:
+        from planner.errors import InputError
+
+        raise InputError("exists; pass --force to replace it", name="--html", value=html)
     began = time.perf_counter()
     progress = progress_printer("view", quiet=quiet, verbose=verbose)
     temporary = None
@@ -64,11 +68,13 @@ def command(source, port, html, out, force, quiet, verbose):
             result = build_show(load_show(folder), out, force=force, progress=progress,
                                 plots=False, preview=False)
             if not quiet:
-                click.echo(f"built {source} → {out} in {result.seconds:.1f} s")
+                where = "a temporary folder (removed afterwards)" if temporary else out
+                click.echo(f"built {source} → {where} in {result.seconds:.1f} s")
             folder = Path(out)
         build = load_build(folder)
         if not quiet:
-            click.echo(f"{folder}: {build.robot}, {build.times.size} joint samples over "
+            click.echo(f"{source if temporary else folder}: {build.robot}, "
+                       f"{build.times.size} joint samples over "
                        f"{build.times[-1] - build.times[0]:.3f} s"
                        + (f"; not found: {', '.join(build.missing)}" if build.missing
                           else ""))

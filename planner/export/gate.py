@@ -26,13 +26,18 @@ _POWER = {"velocity": 1.0, "acceleration": 2.0, "torque": 2.0}
 
 
 def violation_lines(report) -> list[str]:
-    """One line per violation of a `LimitReport`: time, joint, kind, value, limit."""
+    """One line per violation of a `LimitReport`: time, joint, kind, value, limit; in
+    time order (the first is the one an error's time and joint name, `LimitReport.first`)."""
     out = []
-    for v in report.violations:
+    for v in sorted(report.violations, key=lambda v: (v.t_start, v.joint)):
         unit, conv = _DEG[v.kind]
+        # Rates and torques have symmetric limits (|value| ≤ limit): shown as ±limit, not
+        # as a signed "max" bound that reads as a negative maximum.
+        limit = (f"±{conv(abs(v.limit)):.6g}" if v.bound == "max"
+                 else f"{conv(v.limit):.6g}")
         out.append(f"t={v.t_peak:.4f} s (from {v.t_start:.4f} to {v.t_end:.4f} s) "
                    f"J{v.joint} ({v.joint_name}) {v.kind} {v.bound}: "
-                   f"value {conv(v.value):.6g} {unit}, limit {conv(v.limit):.6g} {unit}")
+                   f"value {conv(v.value):.6g} {unit}, limit {limit} {unit}")
     return out
 
 
@@ -86,7 +91,8 @@ class SlowDown:
             return "within every checked limit: no slow-down needed"
         return (f"slowed down {self.factor:.4g}× (durations × {self.factor:.4g}, "
                 f"+{100 * (self.factor - 1):.1f} %) to fit {len(self.before.violations)} "
-                f"violation(s); {len(self.evaluations)} mappings")
+                f"violation(s); {len(self.evaluations)} slow-downs tried, each re-mapped "
+                "and re-checked")
 
 
 def fit_limits(remap: Callable[[float], object], *, max_factor: float = 20.0,

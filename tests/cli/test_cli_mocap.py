@@ -178,6 +178,10 @@ def test_import_refuses_to_replace_without_force_and_plots(tmp_path):
     (["--marker", "hand", "--units", "m"], "the units given disagree"),
     (["--marker", "hand", "--cutoff", "-1"], "cutoff: must be a frequency in Hz, or 0"),
     (["--marker", "hand", "--end", "0.2"], "no segment left to fit"),
+    (["--marker", "hand", "--end", "30"],
+     "--end: lies outside the recording (got 30); valid: 0 … 2.99 s"),
+    (["--marker", "hand", "--start", "-1"], "--start: lies outside the recording"),
+    (["--marker", "hand", "--start", "2", "--end", "1"], "--end: must be after --start"),
 ])
 def test_import_errors_exit_2_and_name_the_problem(tmp_path, extra, message):
     path = tmp_path / "arm.trc"
@@ -289,3 +293,36 @@ def test_max_speed_option_removes_glitches(tmp_path):
     fitted = prim.trajectory().eval(t)
     truth = hand @ np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]]).T / 1000   # y up → z up
     assert np.linalg.norm(fitted[80] - truth[80]) < 0.003
+
+
+@pytest.mark.parametrize("factor, span", [(1e-3, "mm"), (1e2, " m ")])
+def test_import_notes_a_motion_of_implausible_size(tmp_path, factor, span):
+    """Numbers in metres read as mm (or the reverse) fit well at the wrong size: the
+    summary says so, naming the unit the numbers were read in."""
+    t, hand = two_stroke_trc(tmp_path / "arm.trc")
+    scaled = tmp_path / "scaled.trc"
+    write_trc(scaled, ["hand"], hand * factor)
+    result = run("mocap", "import", scaled, "--marker", "hand", "--out", tmp_path / "lib")
+    assert result.exit_code == 0, result.output
+    note = [line for line in result.output.splitlines() if line.startswith("note:")]
+    assert len(note) == 1 and span in note[0] and "read as 'mm'" in note[0], result.output
+    plain = run("mocap", "import", tmp_path / "arm.trc", "--marker", "hand", "--out",
+                tmp_path / "lib2")
+    assert plain.exit_code == 0 and "note:" not in plain.output
+
+
+@pytest.mark.parametrize("option, value, allowed", [
+    ("--max-via-points", "1", "x>=2"), ("--tolerance", "0", "x>0"),
+    ("--threshold", "2", "0<x<1"), ("--max-gap", "-1", "x>=0"),
+    ("--max-speed", "0", "x>0"), ("--min-duration", "-1", "x>=0"),
+])
+def test_import_option_out_of_range_names_the_option(tmp_path, option, value, allowed):
+    """The option as typed (not the library's parameter name), with its range, before any
+    file is read; a negative --min-duration was accepted silently."""
+    path = tmp_path / "arm.trc"
+    two_stroke_trc(path)
+    result = run("mocap", "import", path, "--marker", "hand", "--out", tmp_path / "lib",
+                 option, value)
+    assert result.exit_code == 2
+    assert f"'{option}'" in result.output and allowed in result.output, result.output
+    assert not (tmp_path / "lib").exists()

@@ -48,10 +48,12 @@ def test_a_too_fast_plan_is_refused_with_one_line_per_violation(arm, tmp_path, m
     message = str(info.value)
     lines = message.split("\n")[1:]
     assert len(lines) == len(jt.report.violations) >= 1
-    for line, v in zip(lines, jt.report.violations, strict=True):
+    in_time_order = sorted(jt.report.violations, key=lambda v: (v.t_start, v.joint))
+    assert in_time_order[0] == jt.report.first()     # the one the error's time names
+    for line, v in zip(lines, in_time_order, strict=True):
         assert f"t={v.t_peak:.4f} s" in line and f"J{v.joint} " in line
         assert f"value {np.degrees(v.value):.6g} deg/s" in line
-        assert f"limit {np.degrees(v.limit):.6g} deg/s" in line
+        assert f"limit ±{np.degrees(abs(v.limit)):.6g} deg/s" in line
     first = jt.report.first()
     assert info.value.time == first.t_start and info.value.joint == first.joint
     out = tmp_path / "build"
@@ -84,6 +86,7 @@ def test_speed_limits_fit_by_their_peak_ratio(arm):
     assert fit.joint_trajectory.times[-1] == pytest.approx(FAST * fit.factor, abs=2e-3)
     assert not remap(fit.factor / (1 + 2e-3)).report.ok       # the smallest, within rtol
     assert "slowed down" in fit.summary()
+    assert f"{len(fit.evaluations)} slow-downs tried, each re-mapped" in fit.summary()
 
 
 def test_acceleration_limits_fit_by_the_square_root_of_their_ratio():

@@ -318,6 +318,10 @@ def test_a_key_after_the_end_is_located(tmp_path):
                                 "[205, 0, 10]}\n")])
     result = run("build", show, "--out", tmp_path / "out")
     assert result.exit_code == 2 and "orientation.keys[1].time" in result.output
+    # ... with its line, as the loader's messages (found after the composition)
+    line = 1 + Path(show).read_text(encoding="utf-8").splitlines().index(
+        "    - {time: 30, rpy: [205, 0, 10]}")
+    assert f"{Path(show).name}:{line}: orientation.keys[1].time" in result.output
 
 
 def test_rmr_mode_is_mixed_ik_with_rmr_everywhere(tmp_path):
@@ -379,7 +383,7 @@ def test_limits_section_adds_acceleration_and_torque_limits(tmp_path):
     j = int(np.argmax(peak)) + 1
     lines = [line for line in result.output.splitlines() if "acceleration max" in line]
     assert lines and all(f"J{j} " in line for line in lines)
-    assert f"limit {limit[j - 1]:.6g} deg/s²" in lines[0].replace("limit -", "limit ")
+    assert f"limit ±{limit[j - 1]:.6g} deg/s²" in lines[0]
     # With acceleration and torque limits given, everything is checked.
     roomy = copy_hey(tmp_path, [("ik: {mode: analytic", "limits: {acceleration: [1e5, 1e5,"
                                  " 1e5, 1e5, 1e5, 1e5], torque: [1e3, 1e3, 1e3, 1e3, 1e3,"
@@ -435,3 +439,23 @@ def test_collisions_checked_in_parts_equal_one_check(hey, monkeypatch):
                  "cell_nearest"):
         assert np.array_equal(getattr(parts, name), getattr(whole, name)), name
     assert parts.nearest_approach() == whole.nearest_approach()
+
+
+def test_compare_plot_draws_the_paths_on_the_sheet(tmp_path, monkeypatch):
+    """compare.png's paths are in the workspace frame W (the sheet: "hey" reads left to
+    right, as written), not in the base frame where the text runs along −y."""
+    from planner.viz import plots
+
+    seen = {}
+    real = plots.plot_compare
+
+    def spy(path, results, **kwargs):
+        seen.update(results=results, **kwargs)
+        return real(path, results, **kwargs)
+    monkeypatch.setattr(plots, "plot_compare", spy)
+    build_show(load_show(HEY), tmp_path / "out", compare=True, preview=False)
+    assert seen["frame"] == "W" and set(seen["results"]) >= {"optimized", "mjto"}
+    for _, pos, _, _ in seen["results"].values():
+        assert pos[:, 0].min() > 0 and pos[:, 0].max() < 0.297       # on the A4 sheet
+        assert pos[:, 1].min() > 0 and pos[:, 1].max() < 0.21
+        assert pos[-1, 0] - pos[0, 0] > 0.05                          # written rightwards
