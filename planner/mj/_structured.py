@@ -160,7 +160,14 @@ class Outcome:
     stalled: bool
     iterations: int
     history: list
+    joined: bool = False
 
+
+#: A start's iterate joins a known optimum (h*, J*) — its descent is on the way there,
+#: so `solve` stops it — when J* ≤ J ≤ J*·(1 + JOIN_COST) and every duration is within
+#: JOIN_DURATION (relative) of h*: Newton converges quadratically from such a point.
+JOIN_COST = 1e-4
+JOIN_DURATION = 1e-2
 
 #: Accepted iterations over which J* must fall by 1e-9 (relative), or the method stops
 #: as stalled: where ∂J*/∂h has no correct digits the steps still lower J* by rounding-
@@ -176,11 +183,13 @@ def _softmax(w, h_min, spare):
 
 
 def solve(problem, h0, tolerance: float, max_iterations: int, *,
-          max_step: float = 3.0) -> Outcome:
+          max_step: float = 3.0, known=()) -> Outcome:
     """Damped Newton (Levenberg–Marquardt in a trust region) from durations h0.
 
     Converged when max qᵢ|gᵢ − ḡ|/J* ≤ tolerance (the gradient of log J* in w); stalled
-    when no step lowers J* or its gradient at working precision before that.
+    when no step lowers J* or its gradient at working precision before that. ``known``:
+    optima [(h*, J*)] found from other starts; the descent stops as ``joined`` when it
+    reaches one of them (see `JOIN_COST`).
     """
     duration, h_min = problem.duration, problem.h_min
     m = h0.size
@@ -245,6 +254,11 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
         h = trial.h
         point = complete(trial)
         history.append(point.cost)
+        for h_known, c_known in known:
+            if (c_known < point.cost <= c_known * (1 + JOIN_COST)
+                    and np.max(np.abs(h / h_known - 1)) <= JOIN_DURATION):
+                return Outcome(h, "joined the optimum of an earlier start", False, False,
+                               it, history, joined=True)
         if (len(history) > STAGNATION_WINDOW and history[-1 - STAGNATION_WINDOW]
                 - history[-1] <= 1e-9 * history[-1]):
             return Outcome(h, f"stalled (J* lowered by less than 1e-9 over "

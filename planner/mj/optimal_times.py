@@ -381,6 +381,7 @@ class _Outcome:
     program: object = None
     result: object = None
     stalled: bool = False
+    joined: bool = False
 
 
 #: Smallest minimum segment duration accepted, as a fraction of the mean segment duration
@@ -503,7 +504,10 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
             elif c0 <= 0.0:
                 out = _Outcome(h0, "J* = 0 at the start: the global minimum", True, 0, [c0])
             else:
-                out, used = _solve_from(problem, h0, c0, method, tolerance, max_iterations)
+                known = [(o.h, c) for o, c, _ in outcomes.values() if o.success
+                         and not o.joined]
+                out, used = _solve_from(problem, h0, c0, method, tolerance, max_iterations,
+                                        known)
             outcomes[i] = (out, problem.cost(out.h, derivatives=0), used)
             if not queue and m > 1 and starts != "given":
                 # A cheap check: the result must be no costlier than any guess.
@@ -550,12 +554,14 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
     return Trajectory(traj.breaks, traj.coefficients, info)
 
 
-def _solve_from(problem, h0, c0, method, tolerance, max_iterations):
-    """One local solve from durations h0 (cost c0): (outcome, method label)."""
+def _solve_from(problem, h0, c0, method, tolerance, max_iterations, known=()):
+    """One local solve from durations h0 (cost c0): (outcome, method label). ``known``:
+    optima [(h, J*)] of earlier starts that the banded method's descent may join."""
     if method == "banded":
-        res = _structured.solve(problem, h0, tolerance, max_iterations)
-        return _Outcome(res.h, res.status, res.converged or res.stalled, res.iterations,
-                        res.history, stalled=res.stalled), "banded"
+        res = _structured.solve(problem, h0, tolerance, max_iterations, known=known)
+        return _Outcome(res.h, res.status, res.converged or res.stalled or res.joined,
+                        res.iterations, res.history, stalled=res.stalled,
+                        joined=res.joined), "banded"
     if method == "newton":
         return _solve_newton(problem, h0, tolerance, max_iterations), "newton"
     if method == "scp":
