@@ -230,7 +230,12 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
             actual = point.cost - trial.cost
             if actual > 0:
                 ratio = actual / predicted if predicted > 0 else 0.0
-                if ratio > 0.75:
+                # A model this good is trusted faster (÷10): the last iterations then
+                # converge quadratically (the composition's MJTO at 60 primitives took
+                # 27 iterations with ÷3 throughout, 20 with this).
+                if ratio > 0.9:
+                    damping = max(damping / 10.0, 1e-12)
+                elif ratio > 0.75:
                     damping = max(damping / 3.0, 1e-12)
                 elif ratio < 0.25:
                     damping *= 2.0
