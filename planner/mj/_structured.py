@@ -169,6 +169,9 @@ class Outcome:
 JOIN_COST = 1e-4
 JOIN_DURATION = 1e-2
 
+#: Fractions of the damped Newton step tried before raising the damping.
+BACKTRACK = (1.0, 0.3)
+
 #: Accepted iterations over which J* must fall by 1e-9 (relative), or the method stops
 #: as stalled: where ∂J*/∂h has no correct digits the steps still lower J* by rounding-
 #: level amounts for dozens of iterations. (A stall that is nonetheless optimal is
@@ -199,7 +202,7 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
     h = _softmax(w, h_min, spare)
     point = evaluate(problem, h, 2)
     history = [point.cost]
-    damping = 1e-3
+    damping = 0.1
     it = 0
     while True:
         q = h - h_min
@@ -223,35 +226,40 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
             if big > max_step:
                 damping *= 4.0
                 continue
-            predicted = 0.5 * gamma + 0.5 * damping * point.cost * (delta @ delta)
-            w_new = w + delta
-            w_new -= w_new.max()
-            trial = evaluate(problem, _softmax(w_new, h_min, spare), 0)
-            actual = point.cost - trial.cost
-            if actual > 0:
-                ratio = actual / predicted if predicted > 0 else 0.0
-                # A model this good is trusted faster (÷10): the last iterations then
-                # converge quadratically (the composition's MJTO at 60 primitives took
-                # 27 iterations with ÷3 throughout, 20 with this).
-                if ratio > 0.9:
-                    damping = max(damping / 10.0, 1e-12)
-                elif ratio > 0.75:
-                    damping = max(damping / 3.0, 1e-12)
-                elif ratio < 0.25:
-                    damping *= 2.0
-                accepted = True
-                break
-            if predicted <= 1e-14 * point.cost and actual > -1e-13 * point.cost:
-                # Below the resolution of J*: accept a step that shrinks the gradient.
-                candidate = complete(trial)
-                qc = trial.h - h_min
-                gc = float(qc @ candidate.grad / qc.sum())
-                if (np.max(np.abs(qc * (candidate.grad - gc))) / candidate.cost
-                        < measure):
+            # A step that raises J* is first shortened along its direction (one MJTF
+            # solve) before the damping is raised (one more factorization).
+            dd = delta @ delta
+            for t in BACKTRACK:
+                predicted = t * gamma - 0.5 * t * t * (gamma - damping * point.cost * dd)
+                w_new = w + t * delta
+                w_new -= w_new.max()
+                trial = evaluate(problem, _softmax(w_new, h_min, spare), 0)
+                actual = point.cost - trial.cost
+                if actual > 0:
+                    ratio = actual / predicted if predicted > 0 else 0.0
+                    if t < 1.0:  # the full step was too long: damp the next more
+                        damping *= 4.0
+                    elif ratio > 0.9:  # trusted faster: the last iterations converge
+                        damping = max(damping / 10.0, 1e-12)  # quadratically
+                    elif ratio > 0.75:
+                        damping = max(damping / 3.0, 1e-12)
+                    elif ratio < 0.25:
+                        damping *= 2.0
                     accepted = True
                     break
-                return Outcome(h, "stalled (no decrease of J* or of its gradient at "
-                               "working precision)", False, True, it, history)
+                if predicted <= 1e-14 * point.cost and actual > -1e-13 * point.cost:
+                    # Below the resolution of J*: accept a step that shrinks the gradient.
+                    candidate = complete(trial)
+                    qc = trial.h - h_min
+                    gc = float(qc @ candidate.grad / qc.sum())
+                    if (np.max(np.abs(qc * (candidate.grad - gc))) / candidate.cost
+                            < measure):
+                        accepted = True
+                        break
+                    return Outcome(h, "stalled (no decrease of J* or of its gradient at "
+                                   "working precision)", False, True, it, history)
+            if accepted:
+                break
             damping = max(damping * 10.0, 1e-8)
         if not accepted:
             return Outcome(h, "stalled (no acceptable step)", False, True, it, history)
