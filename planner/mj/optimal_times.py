@@ -690,6 +690,11 @@ def _lifted(problem: _Problem, raw):
     return out
 
 
+#: Largest normalized end speed and acceleration of the time-law guess (`_time_law`).
+LAW_SPEED = 3.0
+LAW_ACCELERATION = 6.0
+
+
 def _time_law(dist, problem: _Problem, *, speeds: bool):
     """Durations from each point's share of the path length through the 1-D minimum-jerk
     law s(τ) (rest to rest: 10τ³ − 15τ⁴ + 6τ⁵; with ``speeds`` the quintic with the end
@@ -702,9 +707,18 @@ def _time_law(dist, problem: _Problem, *, speeds: bool):
         first = (problem.points[1] - problem.points[0]) / max(dist[0], 1e-300)
         last = (problem.points[-1] - problem.points[-2]) / max(dist[-1], 1e-300)
         (v0, a0), (vf, af) = problem.start, problem.end
-        law = point_to_point_1d(v0 @ first * scale, a0 @ first * scale
-                                * problem.duration, vf @ last * scale,
-                                af @ last * scale * problem.duration, tau)
+        # The law's end terms in normalized units (path share over τ = t/T). Kept in a
+        # range where the quintic is nearly monotone: an end velocity against the first
+        # (last) chord, or an acceleration far beyond the rest-to-rest law's (peak
+        # 5.8), makes it run backwards and, once made monotone, stand still for much of
+        # the motion (random walk n = 10,000 over 2,500 s, N(0, 1) end accelerations:
+        # normalized ±400, the first segment got 9,000× the mean duration).
+        v0n, vfn = (float(np.clip(x, 0.0, LAW_SPEED)) for x in
+                    (v0 @ first * scale, vf @ last * scale))
+        a0n, afn = (float(np.clip(x, -LAW_ACCELERATION, LAW_ACCELERATION)) for x in
+                    (a0 @ first * scale * problem.duration,
+                     af @ last * scale * problem.duration))
+        law = point_to_point_1d(v0n, a0n, vfn, afn, tau)
         law = np.maximum.accumulate(law)
     else:
         law = tau**3 * (10 - 15 * tau + 6 * tau**2)
