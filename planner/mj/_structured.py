@@ -307,10 +307,12 @@ def _finish(problem, w, point, q, gbar, resid, h_min, spare, it, history) -> Out
 
 
 
-def predicted_decrease(problem, h) -> float:
+def predicted_decrease(problem, h, point: Point | None = None) -> float:
     """Relative decrease of J* the (barely damped) Newton model on Σh = T predicts from
-    durations h; ``inf`` when the model is not positive definite there."""
-    point = evaluate(problem, np.asarray(h, dtype=float), 2)
+    durations h (``point``: h already evaluated with derivatives); ``inf`` when the
+    model is not positive definite there."""
+    if point is None:
+        point = evaluate(problem, np.asarray(h, dtype=float), 2)
     q = point.h - problem.h_min
     gbar = float(q @ point.grad / q.sum())
     resid = q * (point.grad - gbar)

@@ -517,14 +517,13 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
         best = min(outcomes, key=lambda i: outcomes[i][1])
         out, cost, used = outcomes[best]
         z = solve_states(out.h, pts, start_state, end_state)
-        y = normalized_states(out.h, solve_states(out.h, problem.points, problem.start,
-                                                  problem.end))
-        seg_cost, grad = segment_cost_terms(out.h, y, 1)  # in units of the extent
+        final = _structured.evaluate(problem, out.h, 2)  # in units of the extent
+        grad = final.grad
         spread = _gradient_spread(grad, out.h, h_min)
         if m == 1 or cost <= 0.0:
             predicted, certified = 0.0, True
         else:
-            predicted, certified = _certify(problem, out.h)
+            predicted, certified = _certify(problem, out.h, final)
     elapsed = time.perf_counter() - began
     status = out.status
     success = bool(out.success and certified)
@@ -541,7 +540,7 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
     info = MjtoInfo(
         method=used, status=status, success=success, iterations=out.iterations,
         cost_history=np.asarray(out.history, dtype=float) * square,
-        initial_cost=guesses[run[0]][2] * square, cost=float(seg_cost.sum()) * square,
+        initial_cost=guesses[run[0]][2] * square, cost=final.cost * square,
         durations=out.h, gradient=grad * square, gradient_spread=spread,
         solve_time=elapsed, program=out.program, result=out.result,
         predicted_decrease=predicted, starts=tuple(guesses[i][0] for i in outcomes),
@@ -602,16 +601,18 @@ _CONTROLLER = []
 PREDICTED_DECREASE_TOLERANCE = MJTO_PREDICTED_DECREASE
 
 
-def _certify(problem: _Problem, h):
+def _certify(problem: _Problem, h, point=None):
     """(predicted relative decrease, certified) at durations h.
 
     Certified when first-order optimality holds to `GRADIENT_SPREAD_TOLERANCE` (equal free
     gradient components, durations at the bound with a gradient no lower), or when the
     damped-to-nothing Newton model of J* on Σh = T is positive definite and predicts a
-    relative decrease below `PREDICTED_DECREASE_TOLERANCE`.
+    relative decrease below `PREDICTED_DECREASE_TOLERANCE`. ``point``: h evaluated by
+    `_structured.evaluate(problem, h, 2)` if at hand.
     """
-    predicted = _structured.predicted_decrease(problem, h)
-    if _kkt_holds(problem, h):
+    predicted = _structured.predicted_decrease(problem, h, point)
+    if (_gradient_spread(point.grad, point.h, problem.h_min) <= GRADIENT_SPREAD_TOLERANCE
+            if point is not None else _kkt_holds(problem, h)):
         return predicted, True
     return predicted, bool(predicted <= PREDICTED_DECREASE_TOLERANCE)
 
