@@ -25,10 +25,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.linalg import LinAlgError, solveh_banded
+from scipy.linalg.lapack import dpbsv
 
 from planner.mj import _basis
-from planner.mj.fixed_times import normalized_states, solve_states
+from planner.mj.fixed_times import hard_system, normalized_states, solve_states
 
 #: Indices of (v, a) at the start and at the end of a segment in its 6-state order.
 _START, _END = (1, 2), (4, 5)
@@ -50,10 +50,26 @@ def evaluate(problem, h, derivatives: int) -> Point:
     """J*(h) (derivatives 0) or J*, ∇J*, F_hh and F_zh (derivatives 2), in O(n·d)."""
     from planner.mj.optimal_times import segment_cost_terms
 
-    z = solve_states(h, problem.points, problem.start, problem.end)
+    z = _states(h, problem)
     y = normalized_states(h, z)
     point = Point(h, y, float(segment_cost_terms(h, y, 0)[0].sum()))
     return complete(point) if derivatives else point
+
+
+def _states(h, problem) -> np.ndarray:
+    """`solve_states` for hard via points, calling LAPACK's banded Cholesky (dpbsv)
+    directly: scipy's wrapper costs a third of the solve at n = 100."""
+    z, ab, rhs = hard_system(h, problem.points, problem.start, problem.end)
+    if ab is None:
+        return z
+    _, sol, info = dpbsv(ab, rhs, overwrite_ab=1, overwrite_b=1)
+    if info != 0:  # pragma: no cover - the MJTF Hessian is positive definite
+        return solve_states(h, problem.points, problem.start, problem.end)
+    q, d = problem.points.shape[0] - 2, problem.points.shape[1]
+    sol = sol.reshape(q, 2, d)
+    z[1, 1:-1] = sol[:, 0]
+    z[2, 1:-1] = sol[:, 1]
+    return z
 
 
 def complete(point: Point) -> Point:
@@ -108,7 +124,20 @@ def _layout(n: int, d: int):
             r, c = zpos(lo + j // 3, j, axis), hpos[lo]
             r, c = min(r, c), max(r, c)
             entries.append(("zh", j, None, axis, bandwidth + r - c, c, lo, hi))
-    return size, bandwidth, hpos, entries
+    # The same as flat indices: value k of the stacked values (zz pairs (10, m), then
+    # F_zh (4, m, d)) goes to ab.flat[target[k]] (several values may share a target).
+    pair_index = {pair: i for i, pair in enumerate(pairs)}
+    source, target = [], []
+    for kind, a, b, axis, row, col, lo, hi in entries:
+        seg = np.arange(lo, hi)
+        if kind == "zz":
+            source.append(pair_index[a, b] * m + seg)
+        else:
+            source.append(10 * m + ((_START + _END).index(a) * m + seg) * d + axis)
+        target.append(row * size + col + block * (seg - lo))
+    source = np.concatenate(source) if source else np.zeros(0, dtype=int)
+    target = np.concatenate(target) if target else np.zeros(0, dtype=int)
+    return size, bandwidth, hpos, pairs, source, target
 
 
 class JointSystem:
@@ -116,26 +145,21 @@ class JointSystem:
 
     def __init__(self, point: Point, q: np.ndarray, gbar: float):
         n, d = point.y.shape[1] + 1, point.y.shape[2]
-        size, bw, hpos, entries = _layout(n, d)
-        block = 2 * d + 1
+        size, bw, hpos, pairs, source, target = _layout(n, d)
         self.size, self.bw, self.hpos = size, bw, hpos
-        ab = np.zeros((bw + 1, size))
         h = point.h
-        inv = [np.ones_like(h), 1.0 / h]
-        for _ in range(4):
-            inv.append(inv[-1] * inv[1])
-        zz = {}
-        zh = point.mixed * q[None, :, None]  # (6, m, d)
-        for kind, a, b, axis, row, col, lo, hi in entries:
-            cols = slice(col, col + block * (hi - lo), block)
-            if kind == "zz":
-                if (a, b) not in zz:
-                    zz[a, b] = _basis.K[a, b] * inv[-_basis.EXPONENT[a, b]]
-                ab[row, cols] += zz[a, b][lo:hi]
-            else:
-                ab[row, cols] += zh[a, lo:hi, axis]
+        inv = 1.0 / h
+        powers = {-1: inv}
+        for k in range(2, 6):
+            powers[-k] = powers[-k + 1] * inv
+        m = h.size
+        values = np.empty(10 * m + 4 * m * d)
+        for i, (a, b) in enumerate(pairs):
+            values[i * m:(i + 1) * m] = _basis.K[a, b] * powers[int(_basis.EXPONENT[a, b])]
+        values[10 * m:] = (point.mixed[list(_START + _END)] * q[None, :, None]).ravel()
+        self.ab = np.bincount(target, weights=values[source],
+                              minlength=(bw + 1) * size).reshape(bw + 1, size)
         self.base = q * q * point.f_hh + q * (point.grad - gbar)
-        self.ab = ab
         self.scale = point.cost
 
     def solve(self, damping: float, rhs: np.ndarray):
@@ -144,10 +168,10 @@ class JointSystem:
         ab[self.bw, self.hpos] += self.base + damping * self.scale
         full = np.zeros((self.size, rhs.shape[1]))
         full[self.hpos] = rhs
-        try:
-            x = solveh_banded(ab, full, lower=False, check_finite=False,
-                              overwrite_ab=True, overwrite_b=True)
-        except LinAlgError:
+        _, x, info = dpbsv(ab, full, overwrite_ab=1, overwrite_b=1)
+        if info < 0:  # pragma: no cover - an argument error, a bug
+            raise ValueError(f"dpbsv: illegal argument {-info}")
+        if info > 0:  # a leading minor is not positive definite
             return None
         return x[self.hpos]
 

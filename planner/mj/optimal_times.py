@@ -290,16 +290,22 @@ def _optimal_cost(h, points, start, end, derivatives=1):
     return cost, terms[1], _hessian(h, y, terms[2])
 
 
+#: `mixed_terms` = (_MIXED_C·c + _MIXED_C1·c¹) scaled by powers of h: HERMITEᵀ G over the
+#: jerk rows, with the (e_j − 5) factor folded in.
+_MIXED_C = (_basis.STATE_POWER - 5.0)[:, None] * (_JERK_ROWS.T @ _JERK_GRAM)
+_MIXED_C1 = _JERK_ROWS.T @ _JERK_GRAM
+
+
 def mixed_terms(h: np.ndarray, y: np.ndarray) -> np.ndarray:
     """F_zh: ∂(∂J_i/∂h_i)/∂z_j at fixed states, shape (6, m, d) for the six end states.
 
     ∂J_i'/∂z_j = h^(e_j − 6) HERMITE[:, j]ᵀ ((e_j − 5) G c + G c¹) over the jerk rows.
     """
     e = _basis.STATE_POWER.astype(float)
-    gc = np.tensordot(_JERK_GRAM, np.tensordot(_JERK_ROWS, y, axes=1), axes=1)  # (3, m, d)
-    gc1 = np.tensordot(_JERK_GRAM, np.tensordot(_JERK_ROWS_E, y, axes=1), axes=1)
-    mixed = (np.einsum("ij,imd->jmd", _JERK_ROWS, gc) * (e - 5.0)[:, None, None]
-             + np.einsum("ij,imd->jmd", _JERK_ROWS, gc1))
+    flat = y.reshape(6, -1)
+    c = _JERK_ROWS @ flat  # the jerk coefficients first, as in `segment_cost_terms`
+    c1 = _JERK_ROWS_E @ flat
+    mixed = (_MIXED_C @ c + _MIXED_C1 @ c1).reshape(y.shape)
     mixed *= (h[None, :] ** (e[:, None] - 6.0))[:, :, None]
     return mixed
 
