@@ -25,10 +25,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.linalg import LinAlgError, solveh_banded
+from scipy.linalg.lapack import dpbsv
 
 from planner.mj import _basis
-from planner.mj.fixed_times import normalized_states, solve_states
+from planner.mj.fixed_times import hard_system, normalized_states, solve_states
 
 #: Indices of (v, a) at the start and at the end of a segment in its 6-state order.
 _START, _END = (1, 2), (4, 5)
@@ -50,10 +50,26 @@ def evaluate(problem, h, derivatives: int) -> Point:
     """J*(h) (derivatives 0) or J*, ∇J*, F_hh and F_zh (derivatives 2), in O(n·d)."""
     from planner.mj.optimal_times import segment_cost_terms
 
-    z = solve_states(h, problem.points, problem.start, problem.end)
+    z = _states(h, problem)
     y = normalized_states(h, z)
     point = Point(h, y, float(segment_cost_terms(h, y, 0)[0].sum()))
     return complete(point) if derivatives else point
+
+
+def _states(h, problem) -> np.ndarray:
+    """`solve_states` for hard via points, calling LAPACK's banded Cholesky (dpbsv)
+    directly: scipy's wrapper costs a third of the solve at n = 100."""
+    z, ab, rhs = hard_system(h, problem.points, problem.start, problem.end)
+    if ab is None:
+        return z
+    _, sol, info = dpbsv(ab, rhs, overwrite_ab=1, overwrite_b=1)
+    if info != 0:  # pragma: no cover - the MJTF Hessian is positive definite
+        return solve_states(h, problem.points, problem.start, problem.end)
+    q, d = problem.points.shape[0] - 2, problem.points.shape[1]
+    sol = sol.reshape(q, 2, d)
+    z[1, 1:-1] = sol[:, 0]
+    z[2, 1:-1] = sol[:, 1]
+    return z
 
 
 def complete(point: Point) -> Point:
@@ -108,7 +124,20 @@ def _layout(n: int, d: int):
             r, c = zpos(lo + j // 3, j, axis), hpos[lo]
             r, c = min(r, c), max(r, c)
             entries.append(("zh", j, None, axis, bandwidth + r - c, c, lo, hi))
-    return size, bandwidth, hpos, entries
+    # The same as flat indices: value k of the stacked values (zz pairs (10, m), then
+    # F_zh (4, m, d)) goes to ab.flat[target[k]] (several values may share a target).
+    pair_index = {pair: i for i, pair in enumerate(pairs)}
+    source, target = [], []
+    for kind, a, b, axis, row, col, lo, hi in entries:
+        seg = np.arange(lo, hi)
+        if kind == "zz":
+            source.append(pair_index[a, b] * m + seg)
+        else:
+            source.append(10 * m + ((_START + _END).index(a) * m + seg) * d + axis)
+        target.append(row * size + col + block * (seg - lo))
+    source = np.concatenate(source) if source else np.zeros(0, dtype=int)
+    target = np.concatenate(target) if target else np.zeros(0, dtype=int)
+    return size, bandwidth, hpos, pairs, source, target
 
 
 class JointSystem:
@@ -116,26 +145,21 @@ class JointSystem:
 
     def __init__(self, point: Point, q: np.ndarray, gbar: float):
         n, d = point.y.shape[1] + 1, point.y.shape[2]
-        size, bw, hpos, entries = _layout(n, d)
-        block = 2 * d + 1
+        size, bw, hpos, pairs, source, target = _layout(n, d)
         self.size, self.bw, self.hpos = size, bw, hpos
-        ab = np.zeros((bw + 1, size))
         h = point.h
-        inv = [np.ones_like(h), 1.0 / h]
-        for _ in range(4):
-            inv.append(inv[-1] * inv[1])
-        zz = {}
-        zh = point.mixed * q[None, :, None]  # (6, m, d)
-        for kind, a, b, axis, row, col, lo, hi in entries:
-            cols = slice(col, col + block * (hi - lo), block)
-            if kind == "zz":
-                if (a, b) not in zz:
-                    zz[a, b] = _basis.K[a, b] * inv[-_basis.EXPONENT[a, b]]
-                ab[row, cols] += zz[a, b][lo:hi]
-            else:
-                ab[row, cols] += zh[a, lo:hi, axis]
+        inv = 1.0 / h
+        powers = {-1: inv}
+        for k in range(2, 6):
+            powers[-k] = powers[-k + 1] * inv
+        m = h.size
+        values = np.empty(10 * m + 4 * m * d)
+        for i, (a, b) in enumerate(pairs):
+            values[i * m:(i + 1) * m] = _basis.K[a, b] * powers[int(_basis.EXPONENT[a, b])]
+        values[10 * m:] = (point.mixed[list(_START + _END)] * q[None, :, None]).ravel()
+        self.ab = np.bincount(target, weights=values[source],
+                              minlength=(bw + 1) * size).reshape(bw + 1, size)
         self.base = q * q * point.f_hh + q * (point.grad - gbar)
-        self.ab = ab
         self.scale = point.cost
 
     def solve(self, damping: float, rhs: np.ndarray):
@@ -144,10 +168,10 @@ class JointSystem:
         ab[self.bw, self.hpos] += self.base + damping * self.scale
         full = np.zeros((self.size, rhs.shape[1]))
         full[self.hpos] = rhs
-        try:
-            x = solveh_banded(ab, full, lower=False, check_finite=False,
-                              overwrite_ab=True, overwrite_b=True)
-        except LinAlgError:
+        _, x, info = dpbsv(ab, full, overwrite_ab=1, overwrite_b=1)
+        if info < 0:  # pragma: no cover - an argument error, a bug
+            raise ValueError(f"dpbsv: illegal argument {-info}")
+        if info > 0:  # a leading minor is not positive definite
             return None
         return x[self.hpos]
 
@@ -160,7 +184,17 @@ class Outcome:
     stalled: bool
     iterations: int
     history: list
+    joined: bool = False
 
+
+#: A start's iterate joins a known optimum (h*, J*) — its descent is on the way there,
+#: so `solve` stops it — when J* ≤ J ≤ J*·(1 + JOIN_COST) and every duration is within
+#: JOIN_DURATION (relative) of h*: Newton converges quadratically from such a point.
+JOIN_COST = 1e-4
+JOIN_DURATION = 1e-2
+
+#: Fractions of the damped Newton step tried before raising the damping.
+BACKTRACK = (1.0, 0.3)
 
 #: Accepted iterations over which J* must fall by 1e-9 (relative), or the method stops
 #: as stalled: where ∂J*/∂h has no correct digits the steps still lower J* by rounding-
@@ -176,11 +210,13 @@ def _softmax(w, h_min, spare):
 
 
 def solve(problem, h0, tolerance: float, max_iterations: int, *,
-          max_step: float = 3.0) -> Outcome:
+          max_step: float = 3.0, known=()) -> Outcome:
     """Damped Newton (Levenberg–Marquardt in a trust region) from durations h0.
 
     Converged when max qᵢ|gᵢ − ḡ|/J* ≤ tolerance (the gradient of log J* in w); stalled
-    when no step lowers J* or its gradient at working precision before that.
+    when no step lowers J* or its gradient at working precision before that. ``known``:
+    optima [(h*, J*)] found from other starts; the descent stops as ``joined`` when it
+    reaches one of them (see `JOIN_COST`).
     """
     duration, h_min = problem.duration, problem.h_min
     m = h0.size
@@ -190,7 +226,7 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
     h = _softmax(w, h_min, spare)
     point = evaluate(problem, h, 2)
     history = [point.cost]
-    damping = 1e-3
+    damping = 0.1
     it = 0
     while True:
         q = h - h_min
@@ -214,30 +250,40 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
             if big > max_step:
                 damping *= 4.0
                 continue
-            predicted = 0.5 * gamma + 0.5 * damping * point.cost * (delta @ delta)
-            w_new = w + delta
-            w_new -= w_new.max()
-            trial = evaluate(problem, _softmax(w_new, h_min, spare), 0)
-            actual = point.cost - trial.cost
-            if actual > 0:
-                ratio = actual / predicted if predicted > 0 else 0.0
-                if ratio > 0.75:
-                    damping = max(damping / 3.0, 1e-12)
-                elif ratio < 0.25:
-                    damping *= 2.0
-                accepted = True
-                break
-            if predicted <= 1e-14 * point.cost and actual > -1e-13 * point.cost:
-                # Below the resolution of J*: accept a step that shrinks the gradient.
-                candidate = complete(trial)
-                qc = trial.h - h_min
-                gc = float(qc @ candidate.grad / qc.sum())
-                if (np.max(np.abs(qc * (candidate.grad - gc))) / candidate.cost
-                        < measure):
+            # A step that raises J* is first shortened along its direction (one MJTF
+            # solve) before the damping is raised (one more factorization).
+            dd = delta @ delta
+            for t in BACKTRACK:
+                predicted = t * gamma - 0.5 * t * t * (gamma - damping * point.cost * dd)
+                w_new = w + t * delta
+                w_new -= w_new.max()
+                trial = evaluate(problem, _softmax(w_new, h_min, spare), 0)
+                actual = point.cost - trial.cost
+                if actual > 0:
+                    ratio = actual / predicted if predicted > 0 else 0.0
+                    if t < 1.0:  # the full step was too long: damp the next more
+                        damping *= 4.0
+                    elif ratio > 0.9:  # trusted faster: the last iterations converge
+                        damping = max(damping / 10.0, 1e-12)  # quadratically
+                    elif ratio > 0.75:
+                        damping = max(damping / 3.0, 1e-12)
+                    elif ratio < 0.25:
+                        damping *= 2.0
                     accepted = True
                     break
-                return Outcome(h, "stalled (no decrease of J* or of its gradient at "
-                               "working precision)", False, True, it, history)
+                if predicted <= 1e-14 * point.cost and actual > -1e-13 * point.cost:
+                    # Below the resolution of J*: accept a step that shrinks the gradient.
+                    candidate = complete(trial)
+                    qc = trial.h - h_min
+                    gc = float(qc @ candidate.grad / qc.sum())
+                    if (np.max(np.abs(qc * (candidate.grad - gc))) / candidate.cost
+                            < measure):
+                        accepted = True
+                        break
+                    return Outcome(h, "stalled (no decrease of J* or of its gradient at "
+                                   "working precision)", False, True, it, history)
+            if accepted:
+                break
             damping = max(damping * 10.0, 1e-8)
         if not accepted:
             return Outcome(h, "stalled (no acceptable step)", False, True, it, history)
@@ -245,6 +291,11 @@ def solve(problem, h0, tolerance: float, max_iterations: int, *,
         h = trial.h
         point = complete(trial)
         history.append(point.cost)
+        for h_known, c_known in known:
+            if (c_known < point.cost <= c_known * (1 + JOIN_COST)
+                    and np.max(np.abs(h / h_known - 1)) <= JOIN_DURATION):
+                return Outcome(h, "joined the optimum of an earlier start", False, False,
+                               it, history, joined=True)
         if (len(history) > STAGNATION_WINDOW and history[-1 - STAGNATION_WINDOW]
                 - history[-1] <= 1e-9 * history[-1]):
             return Outcome(h, f"stalled (J* lowered by less than 1e-9 over "
@@ -280,10 +331,12 @@ def _finish(problem, w, point, q, gbar, resid, h_min, spare, it, history) -> Out
 
 
 
-def predicted_decrease(problem, h) -> float:
+def predicted_decrease(problem, h, point: Point | None = None) -> float:
     """Relative decrease of J* the (barely damped) Newton model on Σh = T predicts from
-    durations h; ``inf`` when the model is not positive definite there."""
-    point = evaluate(problem, np.asarray(h, dtype=float), 2)
+    durations h (``point``: h already evaluated with derivatives); ``inf`` when the
+    model is not positive definite there."""
+    if point is None:
+        point = evaluate(problem, np.asarray(h, dtype=float), 2)
     q = point.h - problem.h_min
     gbar = float(q @ point.grad / q.sum())
     resid = q * (point.grad - gbar)

@@ -290,16 +290,22 @@ def _optimal_cost(h, points, start, end, derivatives=1):
     return cost, terms[1], _hessian(h, y, terms[2])
 
 
+#: `mixed_terms` = (_MIXED_C·c + _MIXED_C1·c¹) scaled by powers of h: HERMITEᵀ G over the
+#: jerk rows, with the (e_j − 5) factor folded in.
+_MIXED_C = (_basis.STATE_POWER - 5.0)[:, None] * (_JERK_ROWS.T @ _JERK_GRAM)
+_MIXED_C1 = _JERK_ROWS.T @ _JERK_GRAM
+
+
 def mixed_terms(h: np.ndarray, y: np.ndarray) -> np.ndarray:
     """F_zh: ∂(∂J_i/∂h_i)/∂z_j at fixed states, shape (6, m, d) for the six end states.
 
     ∂J_i'/∂z_j = h^(e_j − 6) HERMITE[:, j]ᵀ ((e_j − 5) G c + G c¹) over the jerk rows.
     """
     e = _basis.STATE_POWER.astype(float)
-    gc = np.tensordot(_JERK_GRAM, np.tensordot(_JERK_ROWS, y, axes=1), axes=1)  # (3, m, d)
-    gc1 = np.tensordot(_JERK_GRAM, np.tensordot(_JERK_ROWS_E, y, axes=1), axes=1)
-    mixed = (np.einsum("ij,imd->jmd", _JERK_ROWS, gc) * (e - 5.0)[:, None, None]
-             + np.einsum("ij,imd->jmd", _JERK_ROWS, gc1))
+    flat = y.reshape(6, -1)
+    c = _JERK_ROWS @ flat  # the jerk coefficients first, as in `segment_cost_terms`
+    c1 = _JERK_ROWS_E @ flat
+    mixed = (_MIXED_C @ c + _MIXED_C1 @ c1).reshape(y.shape)
     mixed *= (h[None, :] ** (e[:, None] - 6.0))[:, :, None]
     return mixed
 
@@ -381,6 +387,7 @@ class _Outcome:
     program: object = None
     result: object = None
     stalled: bool = False
+    joined: bool = False
 
 
 #: Smallest minimum segment duration accepted, as a fraction of the mean segment duration
@@ -503,7 +510,10 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
             elif c0 <= 0.0:
                 out = _Outcome(h0, "J* = 0 at the start: the global minimum", True, 0, [c0])
             else:
-                out, used = _solve_from(problem, h0, c0, method, tolerance, max_iterations)
+                known = [(o.h, c) for o, c, _ in outcomes.values() if o.success
+                         and not o.joined]
+                out, used = _solve_from(problem, h0, c0, method, tolerance, max_iterations,
+                                        known)
             outcomes[i] = (out, problem.cost(out.h, derivatives=0), used)
             if not queue and m > 1 and starts != "given":
                 # A cheap check: the result must be no costlier than any guess.
@@ -513,14 +523,13 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
         best = min(outcomes, key=lambda i: outcomes[i][1])
         out, cost, used = outcomes[best]
         z = solve_states(out.h, pts, start_state, end_state)
-        y = normalized_states(out.h, solve_states(out.h, problem.points, problem.start,
-                                                  problem.end))
-        seg_cost, grad = segment_cost_terms(out.h, y, 1)  # in units of the extent
+        final = _structured.evaluate(problem, out.h, 2)  # in units of the extent
+        grad = final.grad
         spread = _gradient_spread(grad, out.h, h_min)
         if m == 1 or cost <= 0.0:
             predicted, certified = 0.0, True
         else:
-            predicted, certified = _certify(problem, out.h)
+            predicted, certified = _certify(problem, out.h, final)
     elapsed = time.perf_counter() - began
     status = out.status
     success = bool(out.success and certified)
@@ -537,7 +546,7 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
     info = MjtoInfo(
         method=used, status=status, success=success, iterations=out.iterations,
         cost_history=np.asarray(out.history, dtype=float) * square,
-        initial_cost=guesses[run[0]][2] * square, cost=float(seg_cost.sum()) * square,
+        initial_cost=guesses[run[0]][2] * square, cost=final.cost * square,
         durations=out.h, gradient=grad * square, gradient_spread=spread,
         solve_time=elapsed, program=out.program, result=out.result,
         predicted_decrease=predicted, starts=tuple(guesses[i][0] for i in outcomes),
@@ -550,12 +559,14 @@ def mjto(points, duration, *, start=None, end=None, times=None, min_duration=Non
     return Trajectory(traj.breaks, traj.coefficients, info)
 
 
-def _solve_from(problem, h0, c0, method, tolerance, max_iterations):
-    """One local solve from durations h0 (cost c0): (outcome, method label)."""
+def _solve_from(problem, h0, c0, method, tolerance, max_iterations, known=()):
+    """One local solve from durations h0 (cost c0): (outcome, method label). ``known``:
+    optima [(h, J*)] of earlier starts that the banded method's descent may join."""
     if method == "banded":
-        res = _structured.solve(problem, h0, tolerance, max_iterations)
-        return _Outcome(res.h, res.status, res.converged or res.stalled, res.iterations,
-                        res.history, stalled=res.stalled), "banded"
+        res = _structured.solve(problem, h0, tolerance, max_iterations, known=known)
+        return _Outcome(res.h, res.status, res.converged or res.stalled or res.joined,
+                        res.iterations, res.history, stalled=res.stalled,
+                        joined=res.joined), "banded"
     if method == "newton":
         return _solve_newton(problem, h0, tolerance, max_iterations), "newton"
     if method == "scp":
@@ -596,16 +607,18 @@ _CONTROLLER = []
 PREDICTED_DECREASE_TOLERANCE = MJTO_PREDICTED_DECREASE
 
 
-def _certify(problem: _Problem, h):
+def _certify(problem: _Problem, h, point=None):
     """(predicted relative decrease, certified) at durations h.
 
     Certified when first-order optimality holds to `GRADIENT_SPREAD_TOLERANCE` (equal free
     gradient components, durations at the bound with a gradient no lower), or when the
     damped-to-nothing Newton model of J* on Σh = T is positive definite and predicts a
-    relative decrease below `PREDICTED_DECREASE_TOLERANCE`.
+    relative decrease below `PREDICTED_DECREASE_TOLERANCE`. ``point``: h evaluated by
+    `_structured.evaluate(problem, h, 2)` if at hand.
     """
-    predicted = _structured.predicted_decrease(problem, h)
-    if _kkt_holds(problem, h):
+    predicted = _structured.predicted_decrease(problem, h, point)
+    if (_gradient_spread(point.grad, point.h, problem.h_min) <= GRADIENT_SPREAD_TOLERANCE
+            if point is not None else _kkt_holds(problem, h)):
         return predicted, True
     return predicted, bool(predicted <= PREDICTED_DECREASE_TOLERANCE)
 
@@ -684,6 +697,11 @@ def _lifted(problem: _Problem, raw):
     return out
 
 
+#: Largest normalized end speed and acceleration of the time-law guess (`_time_law`).
+LAW_SPEED = 3.0
+LAW_ACCELERATION = 6.0
+
+
 def _time_law(dist, problem: _Problem, *, speeds: bool):
     """Durations from each point's share of the path length through the 1-D minimum-jerk
     law s(τ) (rest to rest: 10τ³ − 15τ⁴ + 6τ⁵; with ``speeds`` the quintic with the end
@@ -696,9 +714,18 @@ def _time_law(dist, problem: _Problem, *, speeds: bool):
         first = (problem.points[1] - problem.points[0]) / max(dist[0], 1e-300)
         last = (problem.points[-1] - problem.points[-2]) / max(dist[-1], 1e-300)
         (v0, a0), (vf, af) = problem.start, problem.end
-        law = point_to_point_1d(v0 @ first * scale, a0 @ first * scale
-                                * problem.duration, vf @ last * scale,
-                                af @ last * scale * problem.duration, tau)
+        # The law's end terms in normalized units (path share over τ = t/T). Kept in a
+        # range where the quintic is nearly monotone: an end velocity against the first
+        # (last) chord, or an acceleration far beyond the rest-to-rest law's (peak
+        # 5.8), makes it run backwards and, once made monotone, stand still for much of
+        # the motion (random walk n = 10,000 over 2,500 s, N(0, 1) end accelerations:
+        # normalized ±400, the first segment got 9,000× the mean duration).
+        v0n, vfn = (float(np.clip(x, 0.0, LAW_SPEED)) for x in
+                    (v0 @ first * scale, vf @ last * scale))
+        a0n, afn = (float(np.clip(x, -LAW_ACCELERATION, LAW_ACCELERATION)) for x in
+                    (a0 @ first * scale * problem.duration,
+                     af @ last * scale * problem.duration))
+        law = point_to_point_1d(v0n, a0n, vfn, afn, tau)
         law = np.maximum.accumulate(law)
     else:
         law = tau**3 * (10 - 15 * tau + 6 * tau**2)
