@@ -20,20 +20,11 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+from _timing import best_of
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_mapping import build  # noqa: E402 - the same plan as the mapping benchmark
-
-
-def best_of(runs, fn):
-    best, out = np.inf, None
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def size(value) -> int:

@@ -20,10 +20,10 @@ from __future__ import annotations
 
 import argparse
 import string
-import time
 from pathlib import Path
 
 import numpy as np
+from _timing import best_time
 
 from planner.letters import letter_primitive, load_font
 from planner.letters.build import glyph_strokes, via_points
@@ -34,15 +34,6 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "handwriting"
 HEIGHT = 0.04  # m
 SPEED = 0.1    # m/s
-
-
-def best_time(func, repeat: int) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        began = time.perf_counter()
-        func()
-        best = min(best, time.perf_counter() - began)
-    return best
 
 
 def chord_reference(font, char):

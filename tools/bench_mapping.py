@@ -15,9 +15,9 @@ sample and as ratios to the analytic IK stages. Prints only; asserts nothing.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
+from _timing import best_of
 
 CENTRE = {"fanuc_lrmate200ic": (0.42, 0.0, 0.35), "abb_irb120": (0.35, 0.0, 0.40)}
 
@@ -35,15 +35,6 @@ def build(name: str, duration: float, seed: int):
     keys = [RollPitchYaw(rng.uniform(-0.3, 0.3), np.pi / 2 + rng.uniform(-0.3, 0.3),
                          rng.uniform(-0.3, 0.3)) for _ in range(n)]
     return mjtf(times, points), KeyOrientations(times, keys)
-
-
-def best_of(runs: int, fn):
-    best, out = np.inf, None
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def bench(name: str, duration: float, dt: float, rmr_seconds: float, seed: int) -> None:
@@ -73,7 +64,7 @@ def bench(name: str, duration: float, dt: float, rmr_seconds: float, seed: int) 
         "IK branch choice and tracking"]
     ik_mixed = jm.timings["mixed IK"]
     share = 100 * jm.rmr_active.mean()
-    print(f"  mixed IK (omega_ps > 50 -> RMR on {share:.1f}% of the samples): mapping "
+    print(f"  mixed IK (condition > ω_max/2 -> RMR on {share:.1f}% of the samples): mapping "
           f"{mixed_t:.3f} s, IK stage {ik_mixed:.3f} s = {ik_mixed / ik_an:.1f}x the analytic"
           f" IK stage ({ik_an:.3f} s); max |q_mixed - q_analytic| "
           f"{np.abs(jm.q - jt.q).max():.1e} rad")

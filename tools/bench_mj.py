@@ -21,19 +21,11 @@ import argparse
 import time
 
 import numpy as np
+from _timing import best_time
 from scipy.interpolate import make_interp_spline
 
 from planner.mj import mjtf, mjto, point_to_point
 from planner.mj.optimal_times import _Problem, _solve_scp, initial_guesses
-
-
-def best_time(func, repeat: int) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        began = time.perf_counter()
-        func()
-        best = min(best, time.perf_counter() - began)
-    return best
 
 
 def interleaved(funcs, repeat: int):

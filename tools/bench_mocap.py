@@ -17,6 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from _timing import best_time
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -58,15 +60,6 @@ def plain_parse(path: Path) -> None:
             np.array([float(c) if c.strip() else np.nan for c in row.split(sep)])
 
 
-def best_of(repeat, func):
-    times = []
-    for _ in range(repeat):
-        began = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - began)
-    return min(times)
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one repetition, 4 files")
@@ -92,8 +85,8 @@ def main() -> int:
     for path, marker, extra in found:
         opts = dict(zip(extra[::2], extra[1::2], strict=True))
         rec_kwargs = {"units": opts.get("--units"), "up": opts.get("--up")}
-        read = best_of(repeat, lambda p=path, k=rec_kwargs: read_recording(p, **k))
-        ref = best_of(repeat, lambda p=path: plain_parse(p))
+        read = best_time(lambda p=path, k=rec_kwargs: read_recording(p, **k), repeat)
+        ref = best_time(lambda p=path: plain_parse(p), repeat)
         duration = read_recording(path, **rec_kwargs).duration
         with tempfile.TemporaryDirectory() as tmp:
             lib = Path(tmp) / "lib"

@@ -12,23 +12,13 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from _timing import best_time
 
 from planner.mj import mjto
 from planner.viz import plots
-
-
-def best_time(func, repeat: int) -> float:
-    func()
-    best = np.inf
-    for _ in range(repeat):
-        began = time.perf_counter()
-        func()
-        best = min(best, time.perf_counter() - began)
-    return best
 
 
 def reference(path, size, t, y):
@@ -77,9 +67,9 @@ def main():
         ]
         total = 0.0
         for name, size, func in cases:
-            ours = best_time(func, args.repeat)
+            ours = best_time(func, args.repeat, warm_up=True)
             ref = best_time(lambda size=size: reference(tmp / "ref.png", size, t, speed),
-                            args.repeat)
+                            args.repeat, warm_up=True)
             total += ours
             px = f"{int(size[0] * plots.DPI)}×{int(size[1] * plots.DPI)}"
             print(f"{name:<14} {px:>11} {ours * 1e3:>8.0f} {ref * 1e3:>7.0f} "
