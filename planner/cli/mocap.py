@@ -259,7 +259,7 @@ def _plot(path: Path, t, raw, samples, prim, fit) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from planner.io import files
+    from planner import files
 
     tt = t - t[0]
     fine = np.linspace(0.0, prim.duration, max(200, 4 * tt.size))

@@ -37,8 +37,8 @@ def command(points, duration, timing, method, dt, output, force):
     import numpy as np
 
     from planner.errors import InputError
-    from planner.io import files
-    from planner.io.csv_table import TIME_COLUMN, read_table, write_table
+    from planner import files
+    from planner.tables import TIME_COLUMN, read_table, write_table
     from planner.mj import chord_times, mjtf, mjto
 
     if output:  # before the solve: a bad output path must not cost a solve

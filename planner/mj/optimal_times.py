@@ -33,7 +33,7 @@ from scipy.linalg import solveh_banded
 
 from planner._checks import float_array
 from planner.errors import InputError, SolverError
-from planner.guarantees import MJTO_GRADIENT_SPREAD, MJTO_PREDICTED_DECREASE
+from planner.tolerances import MJTO_GRADIENT_SPREAD, MJTO_PREDICTED_DECREASE
 from planner.mj import _basis, _structured, _validate
 from planner.mj.fixed_times import (
     banded_subset,

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError, PlannerError
-from planner.io import files
+from planner import files
 from planner.primitives.primitive import KeyOrientations, Primitive, Source, _valid_name
 
 SCHEMA = "planner.library"

@@ -24,7 +24,7 @@ import numpy as np
 from planner.robots.choice import WRIST_NEAR_SINGULAR
 from planner.robots.ik import N_BRANCHES
 from planner.robots.ik import wrap_angle as wrap
-from planner.robots.tolerances import JUMP_THRESHOLD
+from planner.tolerances import JUMP_THRESHOLD
 
 TWO_PI = 2.0 * np.pi
 

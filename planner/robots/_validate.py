@@ -7,7 +7,7 @@ import numpy as np
 from planner._checks import finite, increasing
 from planner._checks import float_array as as_float_array
 from planner.errors import InputError
-from planner.robots.tolerances import RIGID_TOL
+from planner.tolerances import RIGID_TOL
 
 
 def joints(q, name: str = "q", *, n: int = 6) -> tuple[np.ndarray, bool]:

@@ -34,7 +34,7 @@ import numpy as np
 from planner.errors import InputError, LimitError, UnreachableError
 from planner.robots import _validate
 from planner.robots.ik import BRANCH_NAMES, N_BRANCHES, nearest_representative
-from planner.robots.tolerances import JUMP_THRESHOLD, LIMIT_TOL
+from planner.tolerances import JUMP_THRESHOLD, LIMIT_TOL
 
 #: |sin q5| below which a sample's solutions are recomputed with the previous joints as the
 #: IK reference (q4 at the wrist singularity); above it, q4 is well defined by the pose.

@@ -38,7 +38,7 @@ import numpy as np
 
 from planner.errors import InputError
 from planner.robots.dh import DHTable
-from planner.robots.tolerances import REACH_TOL, SHOULDER_SINGULAR_TOL, WRIST_SINGULAR_TOL
+from planner.tolerances import REACH_TOL, SHOULDER_SINGULAR_TOL, WRIST_SINGULAR_TOL
 
 #: Number of analytic solutions (branches).
 N_BRANCHES = 8

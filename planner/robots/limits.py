@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import InputError
-from planner.robots.tolerances import LIMIT_TOL
+from planner.tolerances import LIMIT_TOL
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)

@@ -47,7 +47,7 @@ from planner.robots.kinematics import Kinematics
 from planner.robots.limits import CoupledLimit
 from planner.robots.orientation import as_orientation, log_so3
 from planner.robots.rmr import OMEGA_PS_MAX
-from planner.robots.tolerances import JUMP_THRESHOLD, LIMIT_TOL
+from planner.tolerances import JUMP_THRESHOLD, LIMIT_TOL
 
 #: Default sampling step of the mapping, s (1 kHz).
 DEFAULT_DT = 1e-3

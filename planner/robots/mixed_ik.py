@@ -46,7 +46,7 @@ from planner.robots.rmr import (
     Stepper,
     task_projector,
 )
-from planner.robots.tolerances import JUMP_THRESHOLD
+from planner.tolerances import JUMP_THRESHOLD
 
 #: Default switching threshold on the Jacobian's condition number: RMR takes over at half
 #: the damping threshold ω_max of Annexe C, before damping starts (see `mixed_ik`).

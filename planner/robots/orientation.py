@@ -42,7 +42,7 @@ import numpy as np
 
 from planner._checks import finite, increasing, positive
 from planner.errors import InputError
-from planner.robots.tolerances import RIGID_TOL
+from planner.tolerances import RIGID_TOL
 
 #: Quaternions given as arrays must have unit norm to this tolerance (then normalized).
 QUATERNION_NORM_TOL = 1e-6

@@ -26,7 +26,7 @@ import numpy as np
 
 from planner._checks import finite, float_array
 from planner.errors import InputError, PlannerError
-from planner.io import files
+from planner import files
 from planner.robots import _validate
 
 #: Colours of via-point labels (RGBA); other labels take PALETTE's colours in order.

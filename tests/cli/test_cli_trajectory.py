@@ -8,7 +8,7 @@ from click.testing import CliRunner
 from numpy.testing import assert_allclose
 
 from planner.cli import main
-from planner.io.csv_table import read_table
+from planner.tables import read_table
 from planner.mj import chord_times, mjtf, mjto
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "data" / "figure_eight.csv"

@@ -5,7 +5,7 @@ import pytest
 from click.testing import CliRunner
 
 from planner.cli import main
-from planner.io.csv_table import read_table
+from planner.tables import read_table
 
 
 def run(*args):

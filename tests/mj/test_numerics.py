@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 from scipy.interpolate import make_interp_spline
 
 from planner.errors import InputError
-from planner.guarantees import MJTF_EXACT_COST, MJTF_EXACT_STATES
+from planner.tolerances import MJTF_EXACT_COST, MJTF_EXACT_STATES
 from planner.mj import mjtf, mjto
 from planner.mj.fixed_times import MIN_DURATION_RATIO
 

@@ -11,7 +11,7 @@ from planner.errors import InputError
 from planner.robots.kinematics import Kinematics
 from planner.robots.orientation import log_so3
 from planner.robots.rnea import ChainDynamics
-from planner.robots.tolerances import BIAS_RTOL, JACOBIAN_TOL, RNEA_RTOL
+from planner.tolerances import BIAS_RTOL, JACOBIAN_TOL, RNEA_RTOL
 
 NAMES = ["abb_irb120", "fanuc_lrmate200ic"]
 

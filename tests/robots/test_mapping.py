@@ -13,7 +13,7 @@ from planner.errors import InputError, LimitError, SingularityError, Unreachable
 from planner.mj import mjtf, point_to_point
 from planner.robots.mapping import Limits, check_limits, map_trajectory
 from planner.robots.orientation import KeyOrientations, log_so3
-from planner.robots.tolerances import MAPPING_POSE_TOL, MAPPING_RATE_RTOL
+from planner.tolerances import MAPPING_POSE_TOL, MAPPING_RATE_RTOL
 
 NAMES = ["abb_irb120", "fanuc_lrmate200ic"]
 CENTRE = {"abb_irb120": np.array([0.35, 0.0, 0.40]),

@@ -9,7 +9,7 @@ from planner.errors import InputError, UnreachableError
 from planner.robots.choice import choose_offline
 from planner.robots.dls import singularity_measures
 from planner.robots.mixed_ik import mixed_ik
-from planner.robots.tolerances import JUMP_THRESHOLD
+from planner.tolerances import JUMP_THRESHOLD
 
 
 @pytest.mark.parametrize("name", ["abb_irb120", "fanuc_lrmate200ic"])

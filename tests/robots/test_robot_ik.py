@@ -8,7 +8,7 @@ import pytest
 
 from planner import robots
 from planner.robots.robot import BEYOND_LIMITS, OK, UNREACHABLE
-from planner.robots.tolerances import IK_POSITION_TOL, IK_ROTATION_TOL
+from planner.tolerances import IK_POSITION_TOL, IK_ROTATION_TOL
 
 PI = np.pi
 NAMES = ["abb_irb120", "fanuc_lrmate200ic"]

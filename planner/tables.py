@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError
-from planner.io import files
+from planner import files
 
 #: Column holding times in seconds, when present.
 TIME_COLUMN = "t"
@@ -104,5 +104,5 @@ def format_table(columns, values, *, comment: str | None = None) -> str:
 
 
 def write_table(path, columns, values, *, comment: str | None = None) -> None:
-    """Writes a numeric CSV (`format_table`) atomically (`planner.io.files`)."""
+    """Writes a numeric CSV (`format_table`) atomically (`planner.files`)."""
     files.write_text(path, format_table(columns, values, comment=comment))
