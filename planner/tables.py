@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.errors import InputError
 from planner import files
+from planner.errors import InputError
 
 #: Column holding times in seconds, when present.
 TIME_COLUMN = "t"

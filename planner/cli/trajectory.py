@@ -36,10 +36,10 @@ def command(points, duration, timing, method, dt, output, force):
     """
     import numpy as np
 
-    from planner.errors import InputError
     from planner import files
-    from planner.tables import TIME_COLUMN, read_table, write_table
+    from planner.errors import InputError
     from planner.mj import chord_times, mjtf, mjto
+    from planner.tables import TIME_COLUMN, read_table, write_table
 
     if output:  # before the solve: a bad output path must not cost a solve
         files.check_output(output, force=force, inputs=[points], name="--output")

@@ -33,7 +33,6 @@ from scipy.linalg import solveh_banded
 
 from planner._checks import float_array
 from planner.errors import InputError, SolverError
-from planner.tolerances import MJTO_GRADIENT_SPREAD, MJTO_PREDICTED_DECREASE
 from planner.mj import _basis, _structured, _validate
 from planner.mj.fixed_times import (
     banded_subset,
@@ -43,6 +42,7 @@ from planner.mj.fixed_times import (
     trajectory_from_states,
 )
 from planner.mj.trajectory import Trajectory
+from planner.tolerances import MJTO_GRADIENT_SPREAD, MJTO_PREDICTED_DECREASE
 
 #: SNOPT's major-iteration limit before the exact-Hessian Newton method takes over.
 SNOPT_ITERATION_LIMIT = 200

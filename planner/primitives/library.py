@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.errors import InputError, PlannerError
 from planner import files
+from planner.errors import InputError, PlannerError
 from planner.primitives.primitive import KeyOrientations, Primitive, Source, _valid_name
 
 SCHEMA = "planner.library"

@@ -7,7 +7,7 @@
 
 Modules: `planner.robots.robot` (the `Robot` class, Drake), `planner.robots.ik` (closed-form
 IK and the branch ordering), `planner.robots.dh` (DH tables), `planner.robots.limits`,
-`planner.robots.choice` (solution choice along a path, §5.1.3), `planner.tolerances` (the shared numerical contract);
+`planner.robots.choice` (solution choice along a path, §5.1.3), `planner.tolerances`;
 and for mapping Cartesian trajectories to joints: `planner.robots.kinematics` (vectorized
 closed-form Jacobian and J̇q̇), `planner.robots.dls` (damped least squares, Annexe C),
 `planner.robots.orientation` (orientation paths, Annexe F), `planner.robots.rmr` (Resolved

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+from planner import files
 from planner._checks import finite, float_array
 from planner.errors import InputError, PlannerError
-from planner import files
 from planner.robots import _validate
 
 #: Colours of via-point labels (RGBA); other labels take PALETTE's colours in order.

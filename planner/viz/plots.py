@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from planner import files
 from planner._checks import finite, float_array
 from planner.errors import InputError
-from planner import files
 
 DPI = 100
 TCP_SIZE = (10.0, 8.0)        # inches → 1000 × 800 px

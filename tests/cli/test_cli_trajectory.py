@@ -8,8 +8,8 @@ from click.testing import CliRunner
 from numpy.testing import assert_allclose
 
 from planner.cli import main
-from planner.tables import read_table
 from planner.mj import chord_times, mjtf, mjto
+from planner.tables import read_table
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "data" / "figure_eight.csv"
 
