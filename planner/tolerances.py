@@ -14,9 +14,11 @@ relative to the scale of the quantity unless stated. Angles in radians, lengths 
 MJTF_MATCHES_SCIPY = 1e-10
 
 #: MJTF (banded) against exact rational arithmetic over every accepted neighbouring-
-#: duration ratio (≥ `planner.mj.fixed_times.MIN_DURATION_RATIO`): via-point velocities
-#: and accelerations relative to their largest value, and J* relative.
+#: duration ratio (≥ `planner.mj.banded.MIN_DURATION_RATIO`, 1e-4; `mjtf` refuses below):
+#: via-point velocities and accelerations, relative to their largest value.
 MJTF_EXACT_STATES = 1e-7
+
+#: MJTF (banded) against exact rational arithmetic, as above: the optimal cost J*, relative.
 MJTF_EXACT_COST = 1e-10
 
 #: The banded, Clarabel and OSQP MJTF solvers agree (relative, positions and derivatives).
@@ -43,9 +45,10 @@ MJTO_SOLVERS_AGREE = 1e-8
 RIGID_TOL = 1e-9
 
 #: Analytic IK round trip, guaranteed on every valid branch away from the reach boundary:
-#: ‖p(FK(IK(X))) − p(X)‖ ≤ IK_POSITION_TOL (m) and the rotation angle of
-#: R(FK(IK(X)))ᵀ R(X) ≤ IK_ROTATION_TOL (rad).
+#: ‖p(FK(IK(X))) − p(X)‖ ≤ IK_POSITION_TOL (m).
 IK_POSITION_TOL = 1e-9
+
+#: Analytic IK round trip, as above: the rotation angle of R(FK(IK(X)))ᵀ R(X) (rad).
 IK_ROTATION_TOL = 1e-9
 
 #: |cos| of the elbow angle may exceed 1 by this much (rounding) and still count as reachable
