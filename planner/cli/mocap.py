@@ -45,8 +45,8 @@ def list_command(file, units, up, max_gap):
     import numpy as np
 
     from planner.errors import InputError
+    from planner.mocap import finish, read_raw
     from planner.mocap.gaps import find_gaps
-    from planner.mocap.recording import finish, read_raw
 
     raw = read_raw(file)
     try:

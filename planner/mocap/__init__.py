@@ -1,14 +1,17 @@
-"""Motion capture: recordings read from C3D, BVH, TRC and marker CSV (readers in
-`planner.io`), gap filling, zero-phase filtering, reference-marker subtraction and
-segmentation into primitives (§4.1, §7.2 of the seed).
+"""Motion capture: recordings read from C3D, BVH, TRC and marker CSV (one reader per
+format in `planner.mocap.formats`, chosen by suffix in `planner.mocap.read`), gap filling,
+zero-phase filtering, reference-marker subtraction and segmentation into primitives
+(§4.1, §7.2 of the seed).
 
     >>> from planner.mocap import read_recording
     >>> rec = read_recording("arm.c3d")                  # metres, z up
     >>> rec.rate, rec.times, rec.channels["RFIN"]        # Hz, (N,) s, (N, 3) m
 
-Public API: `Recording`, `read_recording`, `despike`, `fill_gaps`, `check_channel`,
-`relative_to`, `lowpass`, `segment_at_speed_minima`, `segments_from_ranges`; the import pipeline
-(no file I/O) in `planner.mocap.pipeline`: `prepare`, `cut`, `fit_span`.
+Public API: `Recording`, `read_recording`, `read_raw` and `finish` (the two halves of
+`read_recording`: the file as read, then metres and z up), `despike`, `fill_gaps`,
+`check_channel`, `relative_to`, `lowpass`, `segment_at_speed_minima`,
+`segments_from_ranges`; the import pipeline (no file I/O) in `planner.mocap.pipeline`:
+`prepare`, `cut`, `fit_span`.
 """
 
 from planner.mocap.filtering import LowPass, lowpass
@@ -21,7 +24,8 @@ from planner.mocap.gaps import (
     find_gaps,
     relative_to,
 )
-from planner.mocap.recording import Recording, read_raw, read_recording
+from planner.mocap.read import read_raw, read_recording
+from planner.mocap.recording import Recording, finish
 from planner.mocap.segmentation import (
     Segment,
     segment_at_speed_minima,
@@ -30,5 +34,6 @@ from planner.mocap.segmentation import (
 )
 
 __all__ = ["Gap", "GapFill", "LowPass", "Recording", "Segment", "check_channel",
-           "despike", "fill_gaps", "find_gaps", "lowpass", "read_raw", "read_recording",
-           "relative_to", "segment_at_speed_minima", "segments_from_ranges", "speed"]
+           "despike", "fill_gaps", "find_gaps", "finish", "lowpass", "read_raw",
+           "read_recording", "relative_to", "segment_at_speed_minima", "segments_from_ranges",
+           "speed"]

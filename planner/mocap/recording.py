@@ -1,7 +1,7 @@
 """Motion-capture recordings: one type for every file format, in metres and z-up.
 
-`read_recording(path, *, units=None, up=None)` picks the reader by the file's suffix
-(``.c3d``, ``.bvh``, ``.trc``, ``.csv``; readers in `planner.io`) and returns a
+A reader (`planner.mocap.formats`, chosen by the file's suffix in `planner.mocap.read`)
+returns a `RawRecording` in the file's units and axes; `finish` turns it into a
 `Recording`: sample times in seconds from the first frame, and one (N, 3) array per
 channel (a marker, or a joint position from the skeleton's forward kinematics) in metres,
 in a right-handed frame whose z axis is the recording's up axis, NaN where the marker was
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -52,7 +51,6 @@ UP_ROTATIONS = {
     "x": np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]),
 }
 KINDS = ("markers", "joints")
-SUFFIXES = (".c3d", ".bvh", ".trc", ".csv")
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,37 +197,3 @@ def finish(raw: RawRecording, *, units=None, up=None) -> Recording:
     return Recording(file=raw.file, rate=float(raw.rate), times=times, channels=channels,
                      kind=raw.kind, units_in_file=units_name, up_in_file=axis,
                      notes=tuple(notes))
-
-
-def _reader(path):
-    suffix = Path(path).suffix.lower()
-    if suffix == ".c3d":
-        from planner.io import c3d as module
-    elif suffix == ".bvh":
-        from planner.io import bvh as module
-    elif suffix == ".trc":
-        from planner.io import trc as module
-    elif suffix == ".csv":
-        from planner.io import marker_csv as module
-    else:
-        raise InputError("unknown motion-capture file type", name="suffix",
-                         value=Path(path).suffix, valid=", ".join(SUFFIXES),
-                         source=str(path))
-    return module
-
-
-def read_raw(path) -> RawRecording:
-    """The file as read (file units and axes; ``units``/``up`` ``None`` when unstated)."""
-    return _reader(path).read_raw(path)
-
-
-def read_recording(path, *, units=None, up=None) -> Recording:
-    """Reads a C3D, BVH, TRC or marker CSV file as a `Recording` (metres, z up).
-
-    Args:
-        path: the file; the reader is chosen by its suffix.
-        units: the file's length unit when the file does not state it: a name of
-            `UNIT_SCALES` or metres per unit.
-        up: ``"x"``, ``"y"`` or ``"z"``: the file's up axis, turned into z.
-    """
-    return finish(read_raw(path), units=units, up=up)

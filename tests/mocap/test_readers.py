@@ -7,8 +7,8 @@ from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
 from planner.errors import InputError
-from planner.io import bvh as bvh_io
 from planner.mocap import check_channel, read_raw, read_recording
+from planner.mocap.formats import bvh as bvh_io
 from planner.mocap.recording import UP_ROTATIONS, unit_scale
 
 # file, read_recording kwargs, channels, rate (Hz), frames, units in file

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError
-from planner.io.trc import check_times
+from planner.mocap.formats.trc import check_times
 from planner.mocap.recording import RawRecording, Recording, finish
 
 _COLUMN = re.compile(r"^(.*)\[([0-3])\]$")
