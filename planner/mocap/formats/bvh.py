@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError
-from planner.mocap.recording import RawRecording, Recording, finish
+from planner.mocap.recording import RawRecording
 
 _ROTATIONS = {"xrotation": 0, "yrotation": 1, "zrotation": 2}
 _POSITIONS = {"xposition": 0, "yposition": 1, "zposition": 2}
@@ -271,8 +271,3 @@ def read_raw(path) -> RawRecording:
     return RawRecording(file=path, rate=rate, times=times, channels=channels, kind="joints",
                         units=None, up="y", up_reason="the BVH convention", notes=notes)
 
-
-def read_bvh(path, *, units=None, up=None) -> Recording:
-    """Reads a BVH file as a `Recording` (metres, z up); ``units`` is required (the
-    format has none), e.g. ``"cmu"`` for the CMU database, ``"m"``, ``"cm"``."""
-    return finish(read_raw(path), units=units, up=up)

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError
-from planner.mocap.recording import RawRecording, Recording, finish
+from planner.mocap.recording import RawRecording
 
 
 def _param(params, group, name):
@@ -151,7 +151,3 @@ def _header_data_start(path: str) -> int | None:
     order = "big" if param_head[3] == 86 else "little"
     return int.from_bytes(head[16:18], order)
 
-
-def read_c3d(path, *, units=None, up=None) -> Recording:
-    """Reads a C3D file as a `Recording` (metres, z up); see `planner.mocap.recording`."""
-    return finish(read_raw(path), units=units, up=up)

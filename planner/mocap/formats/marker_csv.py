@@ -32,7 +32,7 @@ import numpy as np
 
 from planner.errors import InputError
 from planner.mocap.formats.trc import check_times
-from planner.mocap.recording import RawRecording, Recording, finish
+from planner.mocap.recording import RawRecording
 
 _COLUMN = re.compile(r"^(.*)\[([0-3])\]$")
 
@@ -217,7 +217,3 @@ def _read_columns(path: str, rows: list, first: int) -> RawRecording:
     return RawRecording(file=path, rate=rate, times=times, channels=channels,
                         kind="markers", units=None, up=None, notes=notes)
 
-
-def read_marker_csv(path, *, units=None, up=None) -> Recording:
-    """Reads a marker CSV as a `Recording` (metres, z up); see `planner.mocap.recording`."""
-    return finish(read_raw(path), units=units, up=up)

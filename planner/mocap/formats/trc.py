@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError
-from planner.mocap.recording import RawRecording, Recording, finish
+from planner.mocap.recording import RawRecording
 
 
 def _read_text(path: str) -> str:
@@ -139,7 +139,3 @@ def read_raw(path) -> RawRecording:
                         up_reason="the OpenSim convention for TRC files",
                         notes=tuple(notes))
 
-
-def read_trc(path, *, units=None, up=None) -> Recording:
-    """Reads a TRC file as a `Recording` (metres, z up); see `planner.mocap.recording`."""
-    return finish(read_raw(path), units=units, up=up)
