@@ -3,7 +3,8 @@
 
     python tools/bench_letters.py            # a–z and A–Z of `scripts`, 3 repetitions
     python tools/bench_letters.py --quick    # a–z, 1 repetition
-    python tools/bench_letters.py --data DIR # recordings elsewhere than ../shared/data
+    python tools/bench_letters.py --data DIR # recordings elsewhere than
+                                             # ${PLANNER_DATA:-../shared/data}/handwriting
 
 Prints, never asserts.
 
@@ -19,6 +20,7 @@ Prints, never asserts.
 from __future__ import annotations
 
 import argparse
+import os
 import string
 from pathlib import Path
 
@@ -31,7 +33,7 @@ from planner.letters.power_law import contact_mask, power_law_exponent, smoothed
 from planner.mj import chord_times, mjtf
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT.parent / "shared" / "data" / "handwriting"
+DATA = Path(os.environ.get("PLANNER_DATA", ROOT.parent / "shared" / "data")) / "handwriting"
 HEIGHT = 0.04  # m
 SPEED = 0.1    # m/s
 
@@ -91,7 +93,7 @@ def letters_beta(smoothing: float, trim: float):
 def recordings_beta(data: Path):
     from scipy.signal import savgol_filter
 
-    from planner.io.handwriting import pen_strokes, read_character_trajectories, read_svc
+    from planner.letters.reference import pen_strokes, read_character_trajectories, read_svc
 
     out = {}
     for name, unit in (("bdalab__jack_18-07-2014_M_0006_Doe_12-10-2020.svc", "ms"),

@@ -4,8 +4,9 @@
     >>> library = build_letters(load_font("scripts"), "hey", height=0.04)   # name → Primitive
 
 Public API: `load_font`, `font_names`, `letter_primitive`, `build_letters`, `glyph_name`,
-`glyph_char`, `dequantize`, `thin_stroke`, `via_points`, and the power-law check in
-`planner.letters.power_law`.
+`glyph_char`, `dequantize`, `thin_stroke`, `via_points`; the power-law check in
+`planner.letters.power_law` and the handwriting recordings it is checked against
+(`read_svc`, `pen_strokes`, `read_character_trajectories`) in `planner.letters.reference`.
 """
 
 from planner.letters.build import (

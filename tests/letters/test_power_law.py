@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import string
 from pathlib import Path
 
@@ -9,7 +10,6 @@ import numpy as np
 import pytest
 
 from planner.errors import InputError
-from planner.io.handwriting import pen_strokes, read_character_trajectories, read_svc
 from planner.letters import build_letters, load_font
 from planner.letters.power_law import (
     contact_mask,
@@ -17,10 +17,11 @@ from planner.letters.power_law import (
     smoothed_derivatives,
     speed_curvature,
 )
+from planner.letters.reference import pen_strokes, read_character_trajectories, read_svc
 from planner.mj import mjto
 
 ROOT = Path(__file__).resolve().parents[2]
-DATA = ROOT.parent / "shared" / "data" / "handwriting"
+DATA = Path(os.environ.get("PLANNER_DATA", ROOT.parent / "shared" / "data")) / "handwriting"
 JACK = DATA / "bdalab__jack_18-07-2014_M_0006_Doe_12-10-2020.svc"
 SIGNAL = DATA / "bdalab__signal.svc"
 UCI = DATA / "uciCT_CharTrajMV.csv"

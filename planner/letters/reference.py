@@ -1,4 +1,5 @@
-"""Readers of on-line handwriting recordings (pen trajectories over time).
+"""Handwriting references: readers of on-line pen recordings (pen trajectories over
+time), which the power-law check (`planner.letters.power_law`) compares our letters with.
 
 - SVC (Wacom tablet export used by BDALab's ``handwriting-sample``): a first line with a
   sample count (not trusted: exports are known to be off by one), then one sample per
