@@ -42,7 +42,7 @@ def load_build(outputs_dir) -> BuildPreview:
         InputError: not a folder, ``report.json`` or ``joints.csv`` missing or malformed,
             a malformed optional file or report key.
     """
-    from planner.io.build_outputs import (
+    from planner.export.readback import (
         read_joints_csv,
         read_report,
         read_trajectory_csv,

@@ -1,4 +1,4 @@
-"""Reading a build folder (planner.io.build_outputs) and previewing it (planner.viz.view)."""
+"""Reading a build folder (planner.export.readback) and previewing it (planner.viz.view)."""
 
 import io
 import json
@@ -8,7 +8,7 @@ import pytest
 from _build_folder import FANUC, make_build
 
 from planner.errors import InputError
-from planner.io.build_outputs import (
+from planner.export.readback import (
     read_joints_csv,
     read_report,
     read_trajectory_csv,
