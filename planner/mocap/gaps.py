@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner._checks import float_array
+from planner._checks import finite, float_array, increasing
 from planner.errors import InputError
 
 #: Default longest gap filled, seconds.
@@ -123,8 +123,8 @@ def fill_gaps(times, samples, *, max_gap: float = MAX_GAP, context: int | None =
     if t.shape != (x.shape[0],):
         raise InputError("must have one time per sample", name="times", value=t.shape,
                          valid=f"shape ({x.shape[0]},)")
-    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-        raise InputError("must be finite and increase strictly", name="times")
+    finite(t, "times")
+    increasing(t, "times")
     if not np.isfinite(max_gap) or max_gap < 0:
         raise InputError("must be a non-negative duration in seconds", name="max_gap",
                          value=max_gap)
@@ -172,9 +172,10 @@ def despike(times, samples, max_speed: float, *, name: str = "samples") -> np.nd
     """
     t = float_array(times, "times")
     x = _samples(samples, name)
-    if t.shape != (x.shape[0],) or np.any(np.diff(t) <= 0):
-        raise InputError("must be increasing, one time per sample", name="times",
-                         value=t.shape)
+    if t.shape != (x.shape[0],):
+        raise InputError("must have one time per sample", name="times", value=t.shape,
+                         valid=f"shape ({x.shape[0]},)")
+    increasing(t, "times")
     if not np.isfinite(max_speed) or max_speed <= 0:
         raise InputError("must be a positive speed", name="max_speed", value=max_speed)
     step = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(t)

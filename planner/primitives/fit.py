@@ -56,7 +56,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from planner._checks import finite, float_array
+from planner._checks import finite, float_array, increasing
 from planner.errors import InputError, SolverError
 from planner.mj import _basis
 from planner.mj.fixed_times import _solve_hard
@@ -259,11 +259,7 @@ def _check_inputs(times, samples):
                          value=x.shape, valid=f"shape ({t.size}, 3)")
     finite(t, "times")
     finite(x, "samples")
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        i = int(np.argmax(dt <= 0)) + 1
-        raise InputError("must increase strictly", name="times", index=i, value=t[i],
-                         valid=f"> {t[i - 1]:.9g} s")
+    increasing(t, "times")
     return t, x
 
 

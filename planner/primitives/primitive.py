@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from planner._checks import finite, float_array
+from planner._checks import finite, float_array, increasing
 from planner.errors import InputError
 
 #: Frame names a primitive may declare.
@@ -202,10 +202,7 @@ class Primitive:
         if t[0] != 0:
             raise InputError("must start at 0 s", name="times", index=0, value=t[0],
                              valid="0")
-        if np.any(np.diff(t) <= 0):
-            i = int(np.argmax(np.diff(t) <= 0)) + 1
-            raise InputError("must increase strictly", name="times", index=i, value=t[i],
-                             valid=f"> {t[i - 1]:.9g}")
+        increasing(t, "times")
         pts.setflags(write=False)
         t.setflags(write=False)
         object.__setattr__(self, "points", pts)
