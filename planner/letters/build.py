@@ -65,6 +65,7 @@ from planner._checks import positive
 from planner.errors import InputError
 from planner.letters.hershey import Font, Glyph
 from planner.primitives import Primitive, Source
+from planner.primitives.primitive import FRAME_WRITING
 
 #: Default pen lift above the sheet between strokes, metres.
 DEFAULT_LIFT = 0.005
@@ -358,7 +359,7 @@ def letter_primitive(font: Font, char: str, *, height: float, lift: float = DEFA
         times = np.array(traj.breaks, dtype=float)
         times[0] = 0.0
     return Primitive(name=name, times=times, points=points, entry=entry, exit=exit_,
-                     anchor=entry, contact=contact, frame="writing_plane",
+                     anchor=entry, contact=contact, frame=FRAME_WRITING,
                      description=description, source=source)
 
 

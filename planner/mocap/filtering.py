@@ -16,6 +16,7 @@ import numpy as np
 
 from planner._checks import float_array
 from planner.errors import InputError
+from planner.mocap.gaps import runs
 
 #: Default cut-off, Hz (a common choice for human arm movement).
 CUTOFF = 6.0
@@ -72,10 +73,9 @@ def lowpass(samples, rate: float, cutoff: float = CUTOFF, *, order: int = ORDER,
     flat = x.reshape(x.shape[0], -1)
     out = np.full_like(flat, np.nan)
     ok = np.isfinite(flat).all(axis=1)
-    edges = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
     default_pad = 3 * (2 * len(sos) + 1 - min((sos[:, 2] == 0).sum(),
                                               (sos[:, 5] == 0).sum()))
-    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+    for a, b in runs(ok):
         if b - a < 2:
             out[a:b] = flat[a:b]
             continue

@@ -96,13 +96,17 @@ def check_channel(samples, name: str = "samples", *, source: str | None = None) 
     return x
 
 
-def find_gaps(samples) -> list[tuple[int, int]]:
-    """(start, stop) index ranges of the runs of frames with a NaN coordinate."""
-    missing = np.isnan(np.asarray(samples, dtype=float)).any(axis=1)
-    edges = np.diff(np.concatenate([[0], missing.astype(np.int8), [0]]))
+def runs(mask) -> list[tuple[int, int]]:
+    """(start, stop) index ranges (stop exclusive) of the runs of True in a 1-D ``mask``."""
+    edges = np.diff(np.concatenate([[0], np.asarray(mask).astype(np.int8), [0]]))
     starts = np.flatnonzero(edges == 1)
     stops = np.flatnonzero(edges == -1)
     return [(int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
+
+
+def find_gaps(samples) -> list[tuple[int, int]]:
+    """(start, stop) index ranges of the runs of frames with a NaN coordinate."""
+    return runs(np.isnan(np.asarray(samples, dtype=float)).any(axis=1))
 
 
 def fill_gaps(times, samples, *, max_gap: float = MAX_GAP, context: int | None = None,
@@ -148,16 +152,7 @@ def fill_gaps(times, samples, *, max_gap: float = MAX_GAP, context: int | None =
             filled[start:stop] = spline(t[start:stop])
         gaps.append(Gap(start=start, stop=stop, duration=duration, filled=fill, edge=edge))
     filled.setflags(write=False)
-    pieces = []
-    begin = None
-    ok = ~np.isnan(filled).any(axis=1)
-    for i in range(n + 1):
-        if i < n and ok[i]:
-            if begin is None:
-                begin = i
-        elif begin is not None:
-            pieces.append((begin, i))
-            begin = None
+    pieces = runs(~np.isnan(filled).any(axis=1))
     return GapFill(samples=filled, gaps=tuple(gaps), pieces=tuple(pieces),
                    max_gap=float(max_gap))
 

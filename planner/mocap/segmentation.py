@@ -18,6 +18,7 @@ import numpy as np
 
 from planner._checks import float_array
 from planner.errors import InputError
+from planner.mocap.gaps import runs
 
 MIN_DURATION = 0.3   # s
 THRESHOLD = 0.1      # fraction of the peak speed
@@ -79,9 +80,8 @@ def segment_at_speed_minima(times, samples, *, min_duration: float = MIN_DURATIO
     if peak == 0:
         raise InputError("the samples do not move (zero speed throughout)", name="samples")
     quiet = v < threshold * peak
-    edges = np.diff(np.concatenate([[0], quiet.astype(np.int8), [0]]))
     cuts = []
-    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+    for a, b in runs(quiet):
         if a == 0 or b == n:
             continue
         cuts.append(int(a + np.argmin(v[a:b])))
