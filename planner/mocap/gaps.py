@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner._checks import float_array
+from planner._checks import finite, float_array, increasing
 from planner.errors import InputError
 
 #: Default longest gap filled, seconds.
@@ -96,13 +96,17 @@ def check_channel(samples, name: str = "samples", *, source: str | None = None) 
     return x
 
 
-def find_gaps(samples) -> list[tuple[int, int]]:
-    """(start, stop) index ranges of the runs of frames with a NaN coordinate."""
-    missing = np.isnan(np.asarray(samples, dtype=float)).any(axis=1)
-    edges = np.diff(np.concatenate([[0], missing.astype(np.int8), [0]]))
+def runs(mask) -> list[tuple[int, int]]:
+    """(start, stop) index ranges (stop exclusive) of the runs of True in a 1-D ``mask``."""
+    edges = np.diff(np.concatenate([[0], np.asarray(mask).astype(np.int8), [0]]))
     starts = np.flatnonzero(edges == 1)
     stops = np.flatnonzero(edges == -1)
     return [(int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
+
+
+def find_gaps(samples) -> list[tuple[int, int]]:
+    """(start, stop) index ranges of the runs of frames with a NaN coordinate."""
+    return runs(np.isnan(np.asarray(samples, dtype=float)).any(axis=1))
 
 
 def fill_gaps(times, samples, *, max_gap: float = MAX_GAP, context: int | None = None,
@@ -123,8 +127,8 @@ def fill_gaps(times, samples, *, max_gap: float = MAX_GAP, context: int | None =
     if t.shape != (x.shape[0],):
         raise InputError("must have one time per sample", name="times", value=t.shape,
                          valid=f"shape ({x.shape[0]},)")
-    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-        raise InputError("must be finite and increase strictly", name="times")
+    finite(t, "times")
+    increasing(t, "times")
     if not np.isfinite(max_gap) or max_gap < 0:
         raise InputError("must be a non-negative duration in seconds", name="max_gap",
                          value=max_gap)
@@ -148,16 +152,7 @@ def fill_gaps(times, samples, *, max_gap: float = MAX_GAP, context: int | None =
             filled[start:stop] = spline(t[start:stop])
         gaps.append(Gap(start=start, stop=stop, duration=duration, filled=fill, edge=edge))
     filled.setflags(write=False)
-    pieces = []
-    begin = None
-    ok = ~np.isnan(filled).any(axis=1)
-    for i in range(n + 1):
-        if i < n and ok[i]:
-            if begin is None:
-                begin = i
-        elif begin is not None:
-            pieces.append((begin, i))
-            begin = None
+    pieces = runs(~np.isnan(filled).any(axis=1))
     return GapFill(samples=filled, gaps=tuple(gaps), pieces=tuple(pieces),
                    max_gap=float(max_gap))
 
@@ -172,9 +167,10 @@ def despike(times, samples, max_speed: float, *, name: str = "samples") -> np.nd
     """
     t = float_array(times, "times")
     x = _samples(samples, name)
-    if t.shape != (x.shape[0],) or np.any(np.diff(t) <= 0):
-        raise InputError("must be increasing, one time per sample", name="times",
-                         value=t.shape)
+    if t.shape != (x.shape[0],):
+        raise InputError("must have one time per sample", name="times", value=t.shape,
+                         valid=f"shape ({x.shape[0]},)")
+    increasing(t, "times")
     if not np.isfinite(max_speed) or max_speed <= 0:
         raise InputError("must be a positive speed", name="max_speed", value=max_speed)
     step = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(t)
