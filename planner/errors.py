@@ -117,7 +117,7 @@ class CollisionError(KinematicsError):
 
     Attributes (besides `KinematicsError`'s): pair, the two body names (e.g.
     ``("link_4", "table")``); distance, their signed distance at ``time`` (m, negative when
-    they penetrate); report, the full `planner.robots.collision.CollisionReport` or ``None``.
+    they penetrate); report, the full `planner.robots.cell.collision.CollisionReport` or ``None``.
     """
 
     def __init__(self, message: str, *, time: float | None = None, pair=None,

@@ -36,7 +36,7 @@ def size(value) -> int:
 def bench(name, duration, dt, min_step, seed):
     from planner import export, robots
     from planner.errors import LimitError
-    from planner.robots.mapping import map_trajectory
+    from planner.robots.mapping.map import map_trajectory
 
     robot = robots.load(name)
     position, orientation = build(name, duration, seed)

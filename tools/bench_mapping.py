@@ -26,7 +26,7 @@ def build(name: str, duration: float, seed: int):
     from pydrake.math import RollPitchYaw
 
     from planner.mj import mjtf
-    from planner.robots.orientation import KeyOrientations
+    from planner.robots.kinematics.orientation import KeyOrientations
 
     rng = np.random.default_rng(seed)
     n = int(round(duration)) + 1
@@ -39,8 +39,8 @@ def build(name: str, duration: float, seed: int):
 
 def bench(name: str, duration: float, dt: float, rmr_seconds: float, seed: int) -> None:
     from planner import robots
-    from planner.robots import rmr
-    from planner.robots.mapping import map_trajectory
+    from planner.robots.mapping import rmr
+    from planner.robots.mapping.map import map_trajectory
 
     robot = robots.load(name)
     position, orientation = build(name, duration, seed)

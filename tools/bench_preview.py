@@ -34,8 +34,8 @@ def joint_path(duration: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
 
 def bench_preview(rate: float) -> None:
     from planner import robots
+    from planner.robots.cell.scene import CellBox, Pen, Sheet, translation
     from planner.viz.meshcat import write_preview_html
-    from planner.viz.scene import CellBox, Pen, Sheet, translation
 
     pen = Pen()
     robot = robots.load(ROBOT).with_tcp(pen.X_FT)
@@ -66,8 +66,8 @@ def bench_preview(rate: float) -> None:
 
 def bench_collisions(n: int) -> None:
     from planner import robots
-    from planner.robots.collision import check_collisions
-    from planner.viz.scene import CellBox, Pen, Sheet, build_scene, translation
+    from planner.robots.cell.collision import check_collisions
+    from planner.robots.cell.scene import CellBox, Pen, Sheet, build_scene, translation
 
     robot = robots.load(ROBOT)
     lower, upper = robot.joint_limits

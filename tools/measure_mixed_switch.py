@@ -34,9 +34,9 @@ def main() -> None:
     args = parser.parse_args()
 
     from planner import robots
-    from planner.robots.dls import singularity_measures
-    from planner.robots.mapping import map_trajectory
-    from planner.robots.mixed_ik import mixed_ik
+    from planner.robots.mapping.dls import singularity_measures
+    from planner.robots.mapping.map import map_trajectory
+    from planner.robots.mapping.mixed_ik import mixed_ik
 
     for name in ("abb_irb120", "fanuc_lrmate200ic"):
         robot = robots.load(name)

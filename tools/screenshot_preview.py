@@ -42,8 +42,8 @@ def figure_eight(duration: float = 8.0, rate: float = 200.0):
 def figure_eight_preview(html: Path) -> None:
     """Writes the figure-eight preview (no show file needed) to ``html``."""
     from planner import robots
+    from planner.robots.cell.scene import CellBox, Pen, Sheet, translation
     from planner.viz.meshcat import write_preview_html
-    from planner.viz.scene import CellBox, Pen, Sheet, translation
 
     pen = Pen()
     robot = robots.load(ROBOT).with_tcp(pen.X_FT)

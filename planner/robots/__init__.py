@@ -5,22 +5,28 @@
     >>> X_BT = robot.fk([0, 0, 0, 0, -1.57, 0])         # 4×4 pose of tool0 in the base, m
     >>> q_all = robot.ik(X_BT)                          # (8, 6) rad, NaN where no solution
 
-Modules: `planner.robots.robot` (the `Robot` class, Drake), `planner.robots.ik` (closed-form
-IK and the branch ordering), `planner.robots.dh` (DH tables), `planner.robots.limits`,
-`planner.robots.choice` (solution choice along a path, §5.1.3), `planner.tolerances`;
-and for mapping Cartesian trajectories to joints: `planner.robots.kinematics` (vectorized
-closed-form Jacobian and J̇q̇), `planner.robots.dls` (damped least squares, Annexe C),
-`planner.robots.orientation` (orientation paths, Annexe F), `planner.robots.rmr` (Resolved
-Motion Rate, §5.2), `planner.robots.mixed_ik` (§5.3), `planner.robots.mapping`
-(`map_trajectory` and the limit report), `planner.robots.mixed_mj` (§5.4),
-`planner.robots.rnea` (vectorized inverse dynamics).
+Subpackages and modules:
+
+* `planner.robots.model`: `robot` (the `Robot` class, Drake), `files` (built-in models and
+  model files), `limits` (the limit model `Limits`, coupled limits);
+* `planner.robots.kinematics`: `dh` (DH tables), `ik` (closed-form IK and the branch
+  ordering), `fk` (vectorized closed-form Jacobian and J̇q̇), `so3` (rotations, rpy, poses),
+  `orientation` (orientation paths, Annexe F);
+* `planner.robots.dynamics` (vectorized inverse dynamics, RNEA);
+* `planner.robots.mapping`: `map` (`map_trajectory`), `limits` (the limit check and its
+  report), `choice` (solution choice along a path, §5.1.3), `tracking`, `dls` (damped least
+  squares, Annexe C), `rmr` (Resolved Motion Rate, §5.2), `mixed_ik` (§5.3), `mixed_mj`
+  (§5.4);
+* `planner.robots.cell`: `scene` (the cell as a Drake diagram), `collision`;
+* `planner.robots.validate` (input validators: joints, poses, times), `planner.tolerances`.
+
 Importing this package does not import pydrake; `load` and `Robot` do, on first use.
 """
 
 from __future__ import annotations
 
-from planner.robots._model_file import BUILTIN_MODELS
-from planner.robots.ik import BRANCH_NAMES, N_BRANCHES, branch_index
+from planner.robots.kinematics.ik import BRANCH_NAMES, N_BRANCHES, branch_index
+from planner.robots.model.files import BUILTIN_MODELS
 
 __all__ = [
     "BRANCH_NAMES",
@@ -38,31 +44,31 @@ __all__ = [
 ]
 
 _LAZY = {
-    "choose_online": "choice",
-    "choose_offline": "choice",
-    "map_trajectory": "mapping",
-    "Limits": "mapping",
-    "mixed_ik": "mixed_ik",
-    "mixed_minimum_jerk": "mixed_mj",
+    "choose_online": "mapping.choice",
+    "choose_offline": "mapping.choice",
+    "map_trajectory": "mapping.map",
+    "Limits": "mapping.limits",
+    "mixed_ik": "mapping.mixed_ik",
+    "mixed_minimum_jerk": "mapping.mixed_mj",
 }
 
 
 def load(name):
     """Load a robot: a built-in name (``"fanuc_lrmate200ic"``, ``"abb_irb120"``) or the path
-    of a URDF/SDF model file. Returns a `planner.robots.robot.Robot`.
+    of a URDF/SDF model file. Returns a `planner.robots.model.robot.Robot`.
 
     Raises:
         InputError: unknown name, unreadable file, or a model that is not a 6-axis arm.
     """
-    from planner.robots import _model_file
-    from planner.robots.robot import Robot
+    from planner.robots.model import files as model_files
+    from planner.robots.model.robot import Robot
 
-    return Robot.from_file(_model_file.resolve(name))
+    return Robot.from_file(model_files.resolve(name))
 
 
 def __getattr__(name):
     if name == "Robot":
-        from planner.robots.robot import Robot
+        from planner.robots.model.robot import Robot
 
         return Robot
     if name in _LAZY:

@@ -12,8 +12,8 @@ stages left there, adds files (name → str | bytes) and report entries, and rai
   limit report goes to the sibling folder ``<out>.refused/``; with ``fit_limits`` the show
   is slowed down by exact time scaling (§4.5, `planner.export.fit_limits`) until it fits.
 - `collision_stage`: the cell (robot, pen, sheet, boxes) is built
-  (`planner.viz.scene.build_scene`) and checked along the joint path decimated to
-  `COLLISION_DT` (`planner.robots.collision.check_collisions`), the show's
+  (`planner.robots.cell.scene.build_scene`) and checked along the joint path decimated to
+  `COLLISION_DT` (`planner.robots.cell.collision.check_collisions`), the show's
   ``cell.contact_allowed`` pairs excepted; a collision stops the build.
 - `export_stage`: the controller program (FANUC TP ``.ls`` or ABB RAPID ``.mod``),
   ``trajectory.xml``, ``joints.csv`` and ``limits.txt`` (`planner.export`), per the show's
@@ -43,7 +43,7 @@ COLLISION_DT = 0.01
 #: Radius of the pen drawn and checked for collisions when the tool has a length, m.
 PEN_RADIUS = 0.006
 #: The collision check's pen tapers over its last `PEN_TIP` m to a ball of
-#: `PEN_TIP_RADIUS` m at the TCP (`planner.viz.scene.Pen`'s ``tip_length``): a flat-ended
+#: `PEN_TIP_RADIUS` m at the TCP (`planner.robots.cell.scene.Pen`'s ``tip_length``): a flat-ended
 #: cylinder tilted by θ would dip radius·sin θ below its tip, through the sheet into
 #: what lies beneath. Ending the cylinder one radius short keeps it above the tip's
 #: plane for tilts up to 45°; the ball touches the sheet (declare [tool, sheet]).
@@ -102,7 +102,7 @@ def orientation_of(show, X_BW, speed: float, duration: float):
     Raises:
         InputError: a key after the end of the show (names the key path).
     """
-    from planner.robots.orientation import KeyOrientations
+    from planner.robots.kinematics.orientation import KeyOrientations
     from planner.show.schema import _rotation_rpy
 
     R_BW = np.asarray(X_BW)[:3, :3]
@@ -129,7 +129,7 @@ def orientation_of(show, X_BW, speed: float, duration: float):
 
 def _ik_options(show) -> dict:
     """``map_trajectory`` keywords for the show's ``ik`` section. Mode ``mixed`` is
-    `planner.robots.mixed_ik` with its default switch (RMR where the analytic solution's
+    `planner.robots.mapping.mixed_ik` with its default switch (RMR where the analytic solution's
     condition number exceeds ω_max/2); mode ``rmr`` the same with the seed's ω_ps rule at
     a threshold every configuration exceeds: RMR (§5.2) on every sample, started from the
     analytic branch."""
@@ -318,12 +318,12 @@ def _refuse(ctx, jt, message: str) -> None:
 
 # ------------------------------------------------------------------------ collisions
 def scene_parts(show, X_BW, *, collision: bool = False):
-    """The cell in B for `planner.viz.scene.build_scene`: (pen or None, sheet or None,
+    """The cell in B for `planner.robots.cell.scene.build_scene`: (pen or None, sheet or None,
     boxes), and the report entries ``tool``, ``sheet``, ``boxes`` `planner view` reads.
     The pen is a cylinder of the TCP's length when the TCP lies on the flange's z axis
     (none otherwise); with ``collision`` its collision geometry has a tip (`PEN_TIP`)."""
+    from planner.robots.cell.scene import CellBox, Pen, Sheet
     from planner.show.schema import _pose
-    from planner.viz.scene import CellBox, Pen, Sheet
 
     X_BW = np.asarray(X_BW)
     xyz = np.asarray(show.tool.xyz, dtype=float)
@@ -357,7 +357,7 @@ def allowed_pairs(show, scene) -> list[tuple[str, str]]:
     """The scene's body pairs of ``cell.contact_allowed``: ``tool`` is the pen, ``robot``
     every link, ``sheet`` the sheet, a box's name that box; pairs naming a body the scene
     lacks (no pen, no sheet) or two fixed bodies (never checked) are dropped."""
-    from planner.viz.scene import SHEET_BODY
+    from planner.robots.cell.scene import SHEET_BODY
 
     def bodies(name):
         if name == "tool":
@@ -385,8 +385,8 @@ def collision_stage(ctx) -> None:
     Raises:
         CollisionError: the time and pair of the first collision.
     """
-    from planner.robots.collision import check_collisions
-    from planner.viz.scene import build_scene
+    from planner.robots.cell.collision import check_collisions
+    from planner.robots.cell.scene import build_scene
 
     jt = ctx.joints
     pen, sheet, boxes, _ = scene_parts(ctx.show, ctx.X_BW, collision=True)

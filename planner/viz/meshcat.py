@@ -1,6 +1,6 @@
 """MeshCat previews of a joint path: one self-contained HTML file, or a live local server.
 
-The scene is `planner.viz.scene.build_scene`'s (arm, pen, sheet, boxes) drawn by Drake's
+The scene is `planner.robots.cell.scene.build_scene`'s (arm, pen, sheet, boxes) drawn by Drake's
 `MeshcatVisualizer`; the Cartesian path is a line (`Meshcat.SetLine`), the via points small
 spheres coloured by label (``"primitive"`` blue, ``"transition"`` orange, other labels from
 a fixed palette), grouped per label under ``/planner/via/<label>`` so that each group can be
@@ -27,7 +27,7 @@ import numpy as np
 from planner import files
 from planner._checks import finite, float_array
 from planner.errors import InputError, PlannerError
-from planner.robots import _validate
+from planner.robots import validate as _validate
 
 #: Colours of via-point labels (RGBA); other labels take PALETTE's colours in order.
 LABEL_RGBA = {"primitive": (0.15, 0.45, 0.95, 1.0), "transition": (0.98, 0.50, 0.08, 1.0)}
@@ -155,7 +155,7 @@ def _draw(meshcat, robot_name, path: _Path, *, tool, sheet, boxes, fps: float):
     from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Sphere
     from pydrake.math import RigidTransform
 
-    from planner.viz.scene import build_scene
+    from planner.robots.cell.scene import build_scene
 
     holder = {}
 
@@ -254,7 +254,7 @@ def write_preview_html(path, robot_name, times, q, *, path_points=None, via_poin
         path_points: the TCP path to draw as a line, (M, 3) m in the base frame.
         via_points: via points to draw as spheres, (K, 3) m; via_labels: one label per via
             point (e.g. the kind of segment starting there: "primitive" or "transition").
-        sheet, boxes, tool: the cell (`planner.viz.scene.Sheet`, `CellBox`s, `Pen`).
+        sheet, boxes, tool: the cell (`planner.robots.cell.scene.Sheet`, `CellBox`s, `Pen`).
         fps: animation frames per second (the joint path is interpolated linearly).
 
     Returns the path written.

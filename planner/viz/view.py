@@ -79,7 +79,7 @@ def load_build(outputs_dir) -> BuildPreview:
 
 
 def _cell(report: dict, source: str):
-    from planner.viz.scene import CellBox, Pen, Sheet
+    from planner.robots.cell.scene import CellBox, Pen, Sheet
 
     def build(cls, key, value, fields):
         if not isinstance(value, dict):

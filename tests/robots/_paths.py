@@ -6,7 +6,7 @@ import functools
 import numpy as np
 
 from planner import robots
-from planner.robots.choice import choose_online
+from planner.robots.mapping.choice import choose_online
 
 
 @functools.cache

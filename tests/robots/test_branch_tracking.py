@@ -1,5 +1,5 @@
-"""The vectorized branch tracking (planner.robots._tracking) reproduces the solution choice
-of planner.robots.choice (§5.1.3) — the reference it replaces for speed."""
+"""The vectorized branch tracking (planner.robots.mapping.tracking) reproduces the solution choice
+of planner.robots.mapping.choice (§5.1.3) — the reference it replaces for speed."""
 
 import functools
 
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from planner import robots
-from planner.robots._tracking import Tracks, choose_start
-from planner.robots.choice import choose_offline, choose_online
+from planner.robots.mapping.choice import choose_offline, choose_online
+from planner.robots.mapping.tracking import Tracks, choose_start
 
 DEG = np.pi / 180
 

@@ -1,4 +1,4 @@
-"""Collision checking along joint paths (planner.robots.collision) against closed forms:
+"""Collision checking along joint paths (planner.robots.cell.collision) against closed forms:
 the TCP height from the DH model (not SceneGraph) gives the expected contact time and the
 clearance to a box's top face."""
 
@@ -9,8 +9,8 @@ import pytest
 
 from planner import robots
 from planner.errors import CollisionError, InputError, KinematicsError
-from planner.robots.collision import candidate_pairs, check_collisions
-from planner.viz.scene import CellBox, Pen, Sheet, build_scene, translation
+from planner.robots.cell.collision import candidate_pairs, check_collisions
+from planner.robots.cell.scene import CellBox, Pen, Sheet, build_scene, translation
 
 FANUC, ABB = "fanuc_lrmate200ic", "abb_irb120"
 BOX_TOP = 0.10  # m, top face of the block under the arm
@@ -242,8 +242,8 @@ def test_collision_checking_does_not_load_the_viewer():
     import sys
 
     code = ("import sys, numpy as np; "
-            "from planner.robots.collision import check_collisions; "
-            "from planner.viz.scene import build_scene; "
+            "from planner.robots.cell.collision import check_collisions; "
+            "from planner.robots.cell.scene import build_scene; "
             "check_collisions(build_scene('abb_irb120'), [0.0], np.zeros((1, 6))); "
             "print(sorted(m for m in sys.modules if 'meshcat' in m.lower()))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

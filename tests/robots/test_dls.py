@@ -5,7 +5,7 @@ import pytest
 
 from planner import robots
 from planner.errors import InputError
-from planner.robots.dls import (
+from planner.robots.mapping.dls import (
     LAMBDA_MAX,
     OMEGA_MAX,
     condition_damping,

@@ -1,5 +1,5 @@
-"""Closed-form Jacobian and J̇q̇ (planner.robots.kinematics) against Drake's plant and finite
-differences; vectorized RNEA (planner.robots.rnea) against Drake's inverse dynamics."""
+"""Closed-form Jacobian and J̇q̇ (planner.robots.kinematics.fk) against Drake's plant and finite
+differences; vectorized RNEA (planner.robots.dynamics) against Drake's inverse dynamics."""
 
 import functools
 
@@ -8,9 +8,9 @@ import pytest
 
 from planner import robots
 from planner.errors import InputError
-from planner.robots.kinematics import Kinematics
-from planner.robots.orientation import log_so3
-from planner.robots.rnea import ChainDynamics
+from planner.robots.dynamics import ChainDynamics
+from planner.robots.kinematics.fk import Kinematics
+from planner.robots.kinematics.orientation import log_so3
 from planner.tolerances import BIAS_RTOL, JACOBIAN_TOL, RNEA_RTOL
 
 NAMES = ["abb_irb120", "fanuc_lrmate200ic"]
@@ -121,7 +121,7 @@ def test_rnea_equals_drake_inverse_dynamics(name):
 
 
 def test_the_one_angle_wrap_lands_in_minus_pi_exclusive_to_pi():
-    from planner.robots.ik import wrap_angle
+    from planner.robots.kinematics.ik import wrap_angle
 
     x = np.concatenate([np.linspace(-20, 20, 4001), [np.pi, -np.pi, 3 * np.pi, -3 * np.pi]])
     w = wrap_angle(x)

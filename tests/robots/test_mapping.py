@@ -1,4 +1,4 @@
-"""Cartesian → joint mapping (planner.robots.mapping): poses, rates and torques against
+"""Cartesian → joint mapping (planner.robots.mapping.map): poses, rates and torques against
 independent references (FK, Drake's Jacobian and dynamics, finite differences), the limit
 report, and the errors for unreachable and singular paths."""
 
@@ -11,8 +11,9 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
 from planner.mj import mjtf, point_to_point
-from planner.robots.mapping import Limits, check_limits, map_trajectory
-from planner.robots.orientation import KeyOrientations, log_so3
+from planner.robots.kinematics.orientation import KeyOrientations, log_so3
+from planner.robots.mapping.limits import Limits, check_limits
+from planner.robots.mapping.map import map_trajectory
 from planner.tolerances import MAPPING_POSE_TOL, MAPPING_RATE_RTOL
 
 NAMES = ["abb_irb120", "fanuc_lrmate200ic"]

@@ -8,7 +8,7 @@ from _paths import robot
 
 from planner.errors import InputError, SingularityError
 from planner.mj import point_to_point
-from planner.robots.mapping import map_trajectory
+from planner.robots.mapping.map import map_trajectory
 
 NAME = "fanuc_lrmate200ic"
 
@@ -55,7 +55,7 @@ def test_shape_errors_report_the_input_shape():
 
 
 def test_violations_state_symmetric_limits_without_a_sign():
-    from planner.robots.mapping import LimitViolation
+    from planner.robots.mapping.limits import LimitViolation
 
     v = LimitViolation(kind="velocity", joint=1, joint_name="joint_1", bound="max",
                        t_start=1.0, t_end=1.2, t_peak=1.1, value=-np.radians(400),

@@ -6,9 +6,9 @@ import pytest
 from _paths import near_singular_line, robot, wrist_path
 
 from planner.errors import InputError, UnreachableError
-from planner.robots.choice import choose_offline
-from planner.robots.dls import singularity_measures
-from planner.robots.mixed_ik import mixed_ik
+from planner.robots.mapping.choice import choose_offline
+from planner.robots.mapping.dls import singularity_measures
+from planner.robots.mapping.mixed_ik import mixed_ik
 from planner.tolerances import JUMP_THRESHOLD
 
 
@@ -116,8 +116,8 @@ def test_default_switch_is_on_the_condition_number_before_damping(name):
     """By default RMR takes over where ω_cond of the analytic solution first exceeds ω_max/2
     and hands back where it is below again; a well-conditioned stretch stays analytic even
     where the seed's ω_ps rule would switch."""
-    from planner.robots.dls import OMEGA_MAX
-    from planner.robots.mixed_ik import SWITCH_CONDITION
+    from planner.robots.mapping.dls import OMEGA_MAX
+    from planner.robots.mapping.mixed_ik import SWITCH_CONDITION
 
     assert SWITCH_CONDITION == OMEGA_MAX / 2
     r = robot(name)

@@ -11,7 +11,7 @@ from pydrake.math import RollPitchYaw
 
 from planner.errors import InputError
 from planner.mj import mjtf, point_to_point
-from planner.robots.mixed_mj import mixed_minimum_jerk, sampled_jerk_cost
+from planner.robots.mapping.mixed_mj import mixed_minimum_jerk, sampled_jerk_cost
 
 TIMES = np.array([0.0, 1.0, 2.2, 3.0])
 POINTS = {"fanuc_lrmate200ic": np.array([[0.45, -0.15, 0.30], [0.40, 0.10, 0.45],

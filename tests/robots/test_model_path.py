@@ -5,7 +5,7 @@ from pathlib import Path
 
 import planner
 from planner.robots import BUILTIN_MODELS
-from planner.robots._model_file import resolve
+from planner.robots.model.files import resolve
 
 ROOT = Path(__file__).resolve().parents[2]
 

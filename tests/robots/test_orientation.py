@@ -8,7 +8,7 @@ from pydrake.common.eigen_geometry import AngleAxis, Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from planner.errors import InputError
-from planner.robots.orientation import (
+from planner.robots.kinematics.orientation import (
     ConstantOrientation,
     FunctionOrientation,
     KeyOrientations,

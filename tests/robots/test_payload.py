@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 
 from planner import robots
 from planner.errors import InputError
-from planner.robots.mapping import _torques
+from planner.robots.mapping.map import _torques
 
 
 @pytest.mark.parametrize("name", ["fanuc_lrmate200ic", "abb_irb120"])

@@ -6,9 +6,9 @@ import pytest
 from _paths import near_singular_line, robot
 
 from planner.errors import InputError
-from planner.robots import rmr
-from planner.robots.kinematics import Kinematics
-from planner.robots.orientation import log_so3
+from planner.robots.kinematics.fk import Kinematics
+from planner.robots.kinematics.orientation import log_so3
+from planner.robots.mapping import rmr
 
 
 def smooth_path(n=1001, duration=1.0):

@@ -8,7 +8,7 @@ import pytest
 
 from planner import robots
 from planner.errors import InputError, LimitError, UnreachableError
-from planner.robots.choice import choose_offline, choose_online
+from planner.robots.mapping.choice import choose_offline, choose_online
 
 DEG = np.pi / 180
 

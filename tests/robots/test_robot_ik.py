@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from planner import robots
-from planner.robots.robot import BEYOND_LIMITS, OK, UNREACHABLE
+from planner.robots.model.robot import BEYOND_LIMITS, OK, UNREACHABLE
 from planner.tolerances import IK_POSITION_TOL, IK_ROTATION_TOL
 
 PI = np.pi

@@ -144,7 +144,7 @@ def test_a_model_without_dh_table_is_refused(lib_dir):
     import re
 
     from planner.errors import InputError
-    from planner.robots._model_file import resolve
+    from planner.robots.model.files import resolve
 
     urdf = resolve("fanuc_lrmate200ic").read_text(encoding="utf-8")
     urdf = re.sub(r"<planner:kinematics.*?</planner:kinematics>", "", urdf, flags=re.S)

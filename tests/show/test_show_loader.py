@@ -68,7 +68,7 @@ def test_paths_are_relative_to_the_show_file(lib_dir, tmp_path_factory):
 
 
 def test_a_model_file_path_is_resolved(lib_dir):
-    from planner.robots._model_file import resolve
+    from planner.robots.model.files import resolve
 
     model = resolve("abb_irb120")
     (lib_dir / "arm.urdf").write_bytes(model.read_bytes())

@@ -417,9 +417,9 @@ def test_collisions_checked_in_parts_equal_one_check(hey, monkeypatch):
     report of one check."""
     from types import SimpleNamespace
 
-    from planner.robots.collision import check_collisions
+    from planner.robots.cell.collision import check_collisions
+    from planner.robots.cell.scene import build_scene
     from planner.show import stages
-    from planner.viz.scene import build_scene
 
     out, result = hey
     show = load_show(HEY)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from planner.errors import InputError, PlannerError
+from planner.robots.cell.scene import CellBox, Pen, Sheet, translation
 from planner.viz import meshcat as preview
-from planner.viz.scene import CellBox, Pen, Sheet, translation
 
 FANUC = "fanuc_lrmate200ic"
 

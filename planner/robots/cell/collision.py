@@ -12,7 +12,7 @@ Signed distances are in metres, negative when two bodies penetrate (minus the de
 The check is on samples: a contact shorter than the step can be missed; sample at the
 show's step (1–10 ms) or below. Works on any object with ``diagram``, ``plant``,
 ``scene_graph``, ``body_names``, ``cell_bodies`` and ``plant_positions(q)`` —
-`planner.viz.scene.Scene` (which imports no MeshCat either). No MeshCat here.
+`planner.robots.cell.scene.Scene` (which imports no MeshCat either). No MeshCat here.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import numpy as np
 
 from planner._checks import finite, float_array
 from planner.errors import CollisionError, InputError
-from planner.robots import _validate
+from planner.robots import validate
 
 
 class Approach(NamedTuple):
@@ -184,7 +184,7 @@ def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0,
     """Signed distances of every collision candidate pair along the joint path q(t).
 
     Args:
-        scene: a `planner.viz.scene.Scene` (robot, tool, sheet, boxes).
+        scene: a `planner.robots.cell.scene.Scene` (robot, tool, sheet, boxes).
         times: sample times, (N,) s.
         q: joint positions at those times, (N, 6) rad, in the model's convention.
         allowed: body pairs whose contact the task needs, e.g. ``[("pen", "sheet")]``;
@@ -209,7 +209,7 @@ def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0,
         raise InputError("must be a non-empty 1-D array (s)", name="times",
                          value=t.shape)
     finite(t, "times")
-    arr, _ = _validate.joints(q)
+    arr, _ = validate.joints(q)
     if arr.shape[0] != t.size:
         raise InputError("must have one row per time", name="q", value=arr.shape,
                          valid=f"shape ({t.size}, 6)")

@@ -1,6 +1,6 @@
 """Vectorized tracking of the analytic IK branches along a pose path.
 
-The same rule as `planner.robots.choice` (§5.1.3): at each sample, the solution nearest to
+The same rule as `planner.robots.mapping.choice` (§5.1.3): at each sample, the solution nearest to
 the previous joints, every joint compared modulo 2π, Euclidean norm. Because the distance
 only depends on the joint values modulo 2π, the nearest successor of a solution c of
 sample i−1 among the 8 of sample i is computed for all samples at once (`Tracks.successor`,
@@ -12,7 +12,7 @@ the IK reference) the sample is recomputed with the previous joints as the refer
 exactly as `choice` does. The tests check that this equals `choose_offline` and
 `choose_online` on their paths.
 
-Private: used by `planner.robots.mapping` and `planner.robots.mixed_ik`.
+Private: used by `planner.robots.mapping.map` and `planner.robots.mapping.mixed_ik`.
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.robots.choice import WRIST_NEAR_SINGULAR
-from planner.robots.ik import N_BRANCHES
-from planner.robots.ik import wrap_angle as wrap
+from planner.robots.kinematics.ik import N_BRANCHES
+from planner.robots.kinematics.ik import wrap_angle as wrap
+from planner.robots.mapping.choice import WRIST_NEAR_SINGULAR
 from planner.tolerances import JUMP_THRESHOLD
 
 TWO_PI = 2.0 * np.pi

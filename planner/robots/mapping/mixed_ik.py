@@ -1,11 +1,11 @@
 """Mixed inverse kinematics (§5.3): analytic far from singularities, RMR near them.
 
-Along a pose path the analytic IK (vectorized, `planner.robots.ik`) is followed on one
+Along a pose path the analytic IK (vectorized, `planner.robots.kinematics.ik`) is followed on one
 branch (the start chosen as in §5.1.3, then the nearest solution at each sample). Where the
 analytic solution nears a singularity — by default where the condition number ω_cond of its
 Jacobian exceeds ``switch_condition`` = ω_max / 2; with ``switch="omega_ps"`` where the
 seed's index ω_ps = √(ω_cond/ω_mom) exceeds ``omega_ps_max`` (50, Fig. 5.7) — the path
-switches to Resolved Motion Rate (`planner.robots.rmr`)
+switches to Resolved Motion Rate (`planner.robots.mapping.rmr`)
 starting from the last analytic joints, so the joints stay continuous. RMR tracks the full
 pose (T = I) with damped least squares (Annexe C): it equals the analytic solution where J
 is well conditioned — the seed's Fig. 5.8 finds mixed, analytic and iterative results
@@ -33,19 +33,19 @@ import numpy as np
 
 from planner._checks import positive
 from planner.errors import InputError
-from planner.robots import _validate
-from planner.robots._tracking import Tracks, choose_start, wrap
-from planner.robots.choice import reachable_everywhere
-from planner.robots.dls import LAMBDA_MAX, OMEGA_MAX, singularity_measures
-from planner.robots.ik import BRANCH_NAMES
-from planner.robots.kinematics import Kinematics
-from planner.robots.rmr import (
+from planner.robots import validate
+from planner.robots.kinematics.fk import Kinematics
+from planner.robots.kinematics.ik import BRANCH_NAMES
+from planner.robots.mapping.choice import reachable_everywhere
+from planner.robots.mapping.dls import LAMBDA_MAX, OMEGA_MAX, singularity_measures
+from planner.robots.mapping.rmr import (
     OMEGA_PS_MAX,
     RMR_MAX_ITERATIONS,
     RMR_TOLERANCE,
     Stepper,
     task_projector,
 )
+from planner.robots.mapping.tracking import Tracks, choose_start, wrap
 from planner.tolerances import JUMP_THRESHOLD
 
 #: Default switching threshold on the Jacobian's condition number: RMR takes over at half
@@ -131,7 +131,7 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
     """Mixed analytic/RMR inverse kinematics along a pose path (§5.3).
 
     Args:
-        robot: a `planner.robots.robot.Robot` with a DH table.
+        robot: a `planner.robots.model.robot.Robot` with a DH table.
         times: sample times, (N,), strictly increasing, s.
         X_BT: TCP poses, (N, 4, 4), m.
         q_start: joints before t0 (rad), for the start choice; default the zero pose.
@@ -161,9 +161,9 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
     Raises:
         UnreachableError: some pose has no IK solution (time and pose of the first).
     """
-    X, _ = _validate.poses(X_BT)
-    t = _validate.times(times, X.shape[0])
-    start = np.zeros(6) if q_start is None else _validate.joint_vector(q_start, "q_start")
+    X, _ = validate.poses(X_BT)
+    t = validate.times(times, X.shape[0])
+    start = np.zeros(6) if q_start is None else validate.joint_vector(q_start, "q_start")
     if switch not in ("condition", "omega_ps"):
         raise InputError("unknown switching rule", name="switch", value=switch,
                          valid="'condition' or 'omega_ps'")
@@ -254,7 +254,7 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
     cond_all[active] = stepper.condition[active]
     X_q = kin.pose(q)
     pos_err = np.linalg.norm(X_q[:, :3, 3] - X[:, :3, 3], axis=1)
-    from planner.robots.orientation import log_so3
+    from planner.robots.kinematics.orientation import log_so3
 
     rot_err = np.linalg.norm(log_so3(X[:, :3, :3] @ np.swapaxes(X_q[:, :3, :3], 1, 2)),
                              axis=1)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import InputError
-from planner.robots import _validate
+from planner.robots import validate
 
 #: Samples per vectorized pass.
 _CHUNK = 4096
@@ -136,9 +136,9 @@ class ChainDynamics:
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """Joint torques τ = M q̈ + C q̇ − τ_g, (6,) or (N, 6), N·m, for q (rad), q̇ (rad/s)
         and q̈ (rad/s²) of shape (6,) or (N, 6)."""
-        arr, single = _validate.joints(q)
-        vel, _ = _validate.joints(qd, "qd")
-        acc, _ = _validate.joints(qdd, "qdd")
+        arr, single = validate.joints(q)
+        vel, _ = validate.joints(qd, "qd")
+        acc, _ = validate.joints(qdd, "qdd")
         for other, name in ((vel, "qd"), (acc, "qdd")):
             if other.shape != arr.shape:
                 raise InputError("must have the same shape as q", name=name,

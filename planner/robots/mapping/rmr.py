@@ -5,8 +5,8 @@ step, then corrected until the task error is below the tolerance. The seed's ste
 
     Δq = J†T Δx + J†(I − T) J h Δt                               (Eq. 5.4, ``"seed"``)
 
-* J is the TCP Jacobian at q_{i−1} (rows [ω; v], see `planner.robots.kinematics`), J† its
-  damped least-squares inverse (Annexe C, `planner.robots.dls`: exact below ω_cond =
+* J is the TCP Jacobian at q_{i−1} (rows [ω; v], see `planner.robots.kinematics.fk`), J† its
+  damped least-squares inverse (Annexe C, `planner.robots.mapping.dls`: exact below ω_cond =
   ω_max, damped above).
 * Δx = [log(R_d Rᵀ); p_d − p] is the pose error from the current TCP pose (R, p) to the
   target (R_d, p_d), both in B (rad, m). It contains the path's displacement and any
@@ -46,12 +46,12 @@ Null-space criteria (each a frozen dataclass; their `start` returns a fresh eval
 * `SingularityAvoidance` (D.3–D.5): h = K_s ω_ps (q_TS − q) while ω_ps > ω_ps,max, else 0;
   q_TS is latched: the last joints at which ω_ps was at or below the threshold.
 * `TargetTracking`: h = K (q_target(t_i) − q), toward a sampled joint path (used by the
-  mixed Cartesian/joint minimum jerk of §5.4, `planner.robots.mixed_mj`); optionally with
+  mixed Cartesian/joint minimum jerk of §5.4, `planner.robots.mapping.mixed_mj`); optionally with
   the target's rate as a feed-forward term.
 
 RMR is sequential (each sample starts from the previous one): about 50–100 µs per sample
 in this implementation (plain-Python kinematics for one sample, numpy SVD), against
-≈ 10 µs for the vectorized analytic IK. `planner.robots.mixed_ik` uses it only near
+≈ 10 µs for the vectorized analytic IK. `planner.robots.mapping.mixed_ik` uses it only near
 singularities.
 """
 
@@ -64,9 +64,9 @@ import numpy as np
 
 from planner._checks import positive, positive_array
 from planner.errors import InputError
-from planner.robots import _validate
-from planner.robots.dls import LAMBDA_MAX, OMEGA_MAX, _check_params
-from planner.robots.kinematics import Kinematics
+from planner.robots import validate
+from planner.robots.kinematics.fk import Kinematics
+from planner.robots.mapping.dls import LAMBDA_MAX, OMEGA_MAX, _check_params
 
 #: Default convergence tolerance of the per-sample corrections: task position error (m)
 #: and task rotation error (rad).
@@ -219,12 +219,12 @@ class TargetTracking:
     rate: np.ndarray | None = None
 
     def __post_init__(self):
-        arr, _ = _validate.joints(self.target, "target")
+        arr, _ = validate.joints(self.target, "target")
         arr.setflags(write=False)
         object.__setattr__(self, "target", arr)
         object.__setattr__(self, "gain", _gain(self.gain, "gain"))
         if self.rate is not None:
-            rate, _ = _validate.joints(self.rate, "rate")
+            rate, _ = validate.joints(self.rate, "rate")
             if rate.shape != arr.shape:
                 raise InputError("must have the same shape as target", name="rate",
                                  value=rate.shape, valid=f"shape {arr.shape}")
@@ -292,7 +292,7 @@ class RMRResult:
 class Stepper:
     """One RMR solve per sample along a pose path; records the per-sample diagnostics.
 
-    Used by `track` and by `planner.robots.mixed_ik` (which runs it on sub-intervals).
+    Used by `track` and by `planner.robots.mapping.mixed_ik` (which runs it on sub-intervals).
     Build it, call `start(i, q)` at the first sample of a run, then `solve(i)` for each
     following sample.
     """
@@ -394,7 +394,7 @@ class Stepper:
                         damped=lam2 > 0)
 
     def _damping(self, cond: float) -> float:
-        # Eq. C.3 (modified), as `planner.robots.dls.condition_damping`, for one value.
+        # Eq. C.3 (modified), as `planner.robots.mapping.dls.condition_damping`, for one value.
         if cond < self.omega_max:
             return 0.0
         return (1.0 - (self.omega_max / cond) ** 2) * self.lambda_max**2
@@ -498,7 +498,7 @@ def _rotation_error(Rd: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, float]:
     c = 0.5 * (A[0][0] + A[1][1] + A[2][2] - 1.0)
     th = math.atan2(s, c)
     if s < 1e-3 and c < 0:  # near π: the robust vectorized path
-        from planner.robots.orientation import log_so3
+        from planner.robots.kinematics.orientation import log_so3
 
         r = log_so3(np.array(A))
         return r, float(np.linalg.norm(r))
@@ -513,7 +513,7 @@ def track(robot, times, X_BT, q_start, *, task="full", criteria=(),
     """Iterative IK along a pose path by Resolved Motion Rate (Eq. 5.4).
 
     Args:
-        robot: a `planner.robots.robot.Robot` (with a DH table).
+        robot: a `planner.robots.model.robot.Robot` (with a DH table).
         times: sample times, (N,), strictly increasing, s.
         X_BT: target TCP poses, (N, 4, 4), m.
         q_start: joints at t0 (rad, (6,)); corrected onto the task at the first sample.
@@ -533,9 +533,9 @@ def track(robot, times, X_BT, q_start, *, task="full", criteria=(),
     Returns:
         An `RMRResult` (never NaN; samples that did not converge are flagged).
     """
-    X, _ = _validate.poses(X_BT)
-    t = _validate.times(times, X.shape[0])
-    q0 = _validate.joint_vector(q_start, "q_start")
+    X, _ = validate.poses(X_BT)
+    t = validate.times(times, X.shape[0])
+    q0 = validate.joint_vector(q_start, "q_start")
     stepper = Stepper(kin=Kinematics.of(robot), times=t, X=X, T=task_projector(task),
                       criteria=tuple(criteria), omega_max=omega_max, lambda_max=lambda_max,
                       tolerance=tolerance, max_iterations=max_iterations,

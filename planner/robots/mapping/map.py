@@ -1,7 +1,7 @@
 """Cartesian → joint mapping of a trajectory, with a report of the limits it exceeds.
 
 `map_trajectory` samples a position `planner.mj.Trajectory` (3-D, m) and an orientation
-description (`planner.robots.orientation`) every ``dt`` seconds, solves the inverse
+description (`planner.robots.kinematics.orientation`) every ``dt`` seconds, solves the inverse
 kinematics continuously along the whole path, and returns the joints with their
 derivatives and torques (Annexes B and E):
 
@@ -9,12 +9,12 @@ derivatives and torques (Annexes B and E):
 
 with ẋ = [ω; v] and ẍ = [α; a] the TCP's spatial velocity and acceleration in B (the
 Jacobian's row order). J, J̇q̇ and τ are the closed-form, vectorized ones of
-`planner.robots.kinematics` and `planner.robots.rnea` (tested equal to Drake's). Where J is
+`planner.robots.kinematics.fk` and `planner.robots.dynamics` (tested equal to Drake's). Where J is
 well conditioned (ω_cond below the damping threshold) J† = J⁻¹ exactly, so J q̇ = ẋ.
 
 IK (``ik``): ``"analytic"`` — the closed-form solutions, one branch followed continuously
 (start by ``branch``: ``"offline"`` = least e_i of Eq. 5.3, ``"online"`` = nearest to
-``q_start`` within limits, or a branch number); or ``"mixed"`` — `planner.robots.mixed_ik`,
+``q_start`` within limits, or a branch number); or ``"mixed"`` — `planner.robots.mapping.mixed_ik`,
 RMR near singularities (§5.3). The joints are never saturated: a position beyond a limit is
 reported, like every other limit.
 
@@ -36,18 +36,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner._checks import positive, positive_array
+from planner._checks import positive
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
-from planner.robots import _validate
-from planner.robots._tracking import Tracks, choose_start
-from planner.robots.choice import reachable_everywhere
-from planner.robots.dls import LAMBDA_MAX, OMEGA_MAX
-from planner.robots.ik import BRANCH_NAMES
-from planner.robots.kinematics import Kinematics
-from planner.robots.limits import CoupledLimit
-from planner.robots.orientation import as_orientation, log_so3
-from planner.robots.rmr import OMEGA_PS_MAX
-from planner.tolerances import JUMP_THRESHOLD, LIMIT_TOL
+from planner.robots import validate
+from planner.robots.kinematics.fk import Kinematics
+from planner.robots.kinematics.ik import BRANCH_NAMES
+from planner.robots.kinematics.orientation import as_orientation, log_so3
+from planner.robots.mapping.choice import reachable_everywhere
+from planner.robots.mapping.dls import LAMBDA_MAX, OMEGA_MAX
+from planner.robots.mapping.limits import LimitReport, Limits, check_limits
+from planner.robots.mapping.rmr import OMEGA_PS_MAX
+from planner.robots.mapping.tracking import Tracks, choose_start
+from planner.tolerances import JUMP_THRESHOLD
 
 #: Default sampling step of the mapping, s (1 kHz).
 DEFAULT_DT = 1e-3
@@ -55,277 +55,15 @@ DEFAULT_DT = 1e-3
 #: Default largest TCP error (m, and rad) accepted from RMR in the mixed IK.
 TRACKING_TOLERANCE = 1e-6
 
-#: A speed, acceleration or torque counts as beyond its limit when |value| exceeds
-#: limit·(1 + RATE_LIMIT_RTOL); positions use `LIMIT_TOL` (rad).
-RATE_LIMIT_RTOL = 1e-9
-
-KINDS = ("position", "velocity", "acceleration", "torque")
-UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "torque": "N·m"}
-
-
-# Limits ---------------------------------------------------------------------------------
-@dataclass(frozen=True, kw_only=True)
-class Limits:
-    """What to check along a joint trajectory (SI units, per joint, symmetric for rates).
-
-    Build it with `Limits.of(robot, ...)`. A field set to ``None`` is not checked, and the
-    report says so with the reason in ``missing``.
-
-    Attributes:
-        lower, upper: position limits, (6,), rad.
-        coupled: coupled position limits (e.g. FANUC's J3 = q3 − q2).
-        velocity: |q̇| limits, (6,), rad/s.
-        acceleration: |q̈| limits, (6,), rad/s².
-        torque: |τ| limits, (6,), N·m.
-        sources: where each checked kind came from (``"model file"`` or ``"user"``).
-        missing: why each unchecked kind is not checked.
-    """
-
-    lower: np.ndarray | None
-    upper: np.ndarray | None
-    coupled: tuple[CoupledLimit, ...] = ()
-    velocity: np.ndarray | None = None
-    acceleration: np.ndarray | None = None
-    torque: np.ndarray | None = None
-    sources: dict = field(default_factory=dict)
-    missing: dict = field(default_factory=dict)
-
-    @classmethod
-    def of(cls, robot, *, position=True, velocity=None, acceleration=None,
-           torque=None) -> Limits:
-        """The limits to check for ``robot``.
-
-        Args:
-            robot: a `planner.robots.robot.Robot`.
-            position: check the model file's position and coupled limits (default True).
-            velocity: ``None`` for the model file's speed limits, ``False`` to skip, or
-                your own (scalar or (6,), rad/s).
-            acceleration: your joint acceleration limits (scalar or (6,), rad/s²);
-                ``None``: not checked (none are published for these arms).
-            torque: your joint torque limits (scalar or (6,), N·m); ``None``: the model
-                file's effort limits if it has finite ones, else not checked.
-        """
-        name = robot.name
-        sources, missing = {}, {}
-        lower = upper = None
-        coupled = ()
-        if position:
-            lower, upper = robot.joint_limits
-            coupled = robot.coupled_limits
-            sources["position"] = "model file"
-        else:
-            missing["position"] = "disabled by the caller (position=False)"
-        if velocity is None:
-            vel = robot.velocity_limits
-            sources["velocity"] = "model file"
-        elif velocity is False:
-            vel = None
-            missing["velocity"] = "disabled by the caller (velocity=False)"
-        else:
-            vel = _positive(velocity, "velocity", "rad/s")
-            sources["velocity"] = "user"
-        if acceleration is None:
-            acc = None
-            missing["acceleration"] = (f"no joint acceleration limits are published for "
-                                       f"{name}; pass Limits.of(robot, acceleration=...) "
-                                       "(rad/s²) to check them")
-        else:
-            acc = _positive(acceleration, "acceleration", "rad/s²")
-            sources["acceleration"] = "user"
-        if torque is None:
-            effort = _model_effort_limits(robot)
-            if effort is not None:
-                tau = effort
-                sources["torque"] = "model file"
-            else:
-                tau = None
-                missing["torque"] = (f"the model file of {name} carries no effort limits "
-                                     "(the manufacturer publishes no joint torque limits); "
-                                     "pass Limits.of(robot, torque=...) (N·m) to check them")
-        else:
-            tau = _positive(torque, "torque", "N·m")
-            sources["torque"] = "user"
-        return cls(lower=lower, upper=upper, coupled=coupled, velocity=vel,
-                   acceleration=acc, torque=tau, sources=sources, missing=missing)
-
 
 def _check_robot(robot) -> None:
-    from planner.robots.robot import Robot
+    from planner.robots.model.robot import Robot
 
     if not isinstance(robot, Robot):
         hint = (f"; load it first: planner.robots.load({robot!r})"
                 if isinstance(robot, (str, os.PathLike)) else "")
         raise InputError(f"must be a loaded robot (planner.robots.Robot){hint}",
                          name="robot", value=type(robot).__name__)
-
-
-def _positive(value, name: str, unit: str) -> np.ndarray:
-    arr = positive_array(value, name, (6,), unit)
-    arr.setflags(write=False)
-    return arr
-
-
-def _model_effort_limits(robot) -> np.ndarray | None:
-    plant = robot.plant
-    out = np.full(6, np.inf)
-    for idx in plant.GetJointActuatorIndices():
-        act = plant.get_joint_actuator(idx)
-        name = act.joint().name()
-        if name in robot.joint_names:
-            out[robot.joint_names.index(name)] = act.effort_limit()
-    return out if np.all(np.isfinite(out)) and np.all(out > 0) else None
-
-
-@dataclass(frozen=True)
-class LimitViolation:
-    """One joint beyond one limit over an interval of samples.
-
-    Attributes:
-        kind: ``"position"``, ``"velocity"``, ``"acceleration"`` or ``"torque"``.
-        joint: joint number, 1-based (J1…J6).
-        joint_name: the model's joint name.
-        bound: ``"lower"``/``"upper"`` for positions (or the coupled limit's name, e.g.
-            ``"J3_controller upper"``), ``"max"`` for rates and torques.
-        t_start, t_end: first and last sample time beyond the limit, s.
-        t_peak: time of the largest excess, s.
-        value: the value at ``t_peak`` (signed; the coupled combination for coupled
-            limits), SI unit of the kind.
-        limit: the bound that was exceeded (signed), same unit.
-    """
-
-    kind: str
-    joint: int
-    joint_name: str
-    bound: str
-    t_start: float
-    t_end: float
-    t_peak: float
-    value: float
-    limit: float
-
-    @property
-    def unit(self) -> str:
-        return UNITS[self.kind]
-
-    def describe(self) -> str:
-        conv = np.degrees if self.kind != "torque" else (lambda v: v)
-        unit = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s²",
-                "torque": "N·m"}[self.kind]
-        # Rate and torque limits are symmetric: "±350", not the signed bound the value
-        # crossed ("-350" read as a limit of minus 350).
-        limit = (f"{conv(self.limit):.4g}" if self.kind == "position"
-                 else f"±{abs(conv(self.limit)):.4g}")
-        return (f"{self.kind} J{self.joint} ({self.joint_name}) {self.bound}: "
-                f"{conv(self.value):.4g} {unit} vs limit {limit} {unit}, "
-                f"t={self.t_start:.4f}…{self.t_end:.4f} s (peak at {self.t_peak:.4f} s)")
-
-
-@dataclass(frozen=True, eq=False)
-class LimitReport:
-    """Every limit exceeded along a joint trajectory, and what could not be checked.
-
-    Attributes:
-        violations: by kind, joint, then time.
-        checked: the kinds that were checked, with their source (``"model file"`` /
-            ``"user"``).
-        unchecked: the kinds that were not checked, with the reason.
-        peak_ratio: per checked rate kind, max_t |value| / limit per joint, (6,).
-    """
-
-    violations: tuple[LimitViolation, ...]
-    checked: dict
-    unchecked: dict
-    peak_ratio: dict
-
-    @property
-    def ok(self) -> bool:
-        """No checked limit is exceeded (unchecked kinds are not vouched for)."""
-        return not self.violations
-
-    def of_kind(self, kind: str) -> tuple[LimitViolation, ...]:
-        return tuple(v for v in self.violations if v.kind == kind)
-
-    def first(self) -> LimitViolation | None:
-        """The violation that starts earliest, or None."""
-        return min(self.violations, key=lambda v: (v.t_start, v.joint), default=None)
-
-    def summary(self) -> str:
-        lines = ["limit report: " + ("no checked limit exceeded" if self.ok else
-                                     f"{len(self.violations)} violation(s)")]
-        for kind, source in self.checked.items():
-            extra = ""
-            if kind in self.peak_ratio:
-                extra = ", peak |value|/limit per joint " + " ".join(
-                    f"{r:.2f}" for r in self.peak_ratio[kind])
-            lines.append(f"  checked {kind} ({source}){extra}")
-        for v in self.violations:
-            lines.append("  " + v.describe())
-        for kind, why in self.unchecked.items():
-            lines.append(f"  NOT checked {kind}: {why}")
-        return "\n".join(lines)
-
-
-def check_limits(robot, times, q, qd=None, qdd=None, tau=None, *,
-                 limits: Limits | None = None) -> LimitReport:
-    """Every position, speed, acceleration and torque limit exceeded along a sampled joint
-    trajectory (times (N,) s; q, q̇, q̈ (N, 6) rad, rad/s, rad/s²; τ (N, 6) N·m; each rate
-    may be None, then it is reported unchecked)."""
-    limits = Limits.of(robot) if limits is None else limits
-    t = np.asarray(times, dtype=float)
-    names = robot.joint_names
-    violations = []
-    checked, unchecked = dict(limits.sources), dict(limits.missing)
-    peak = {}
-    if limits.lower is not None:
-        for j in range(6):
-            for bound, bad, lim in (("lower", q[:, j] < limits.lower[j] - LIMIT_TOL,
-                                     limits.lower[j]),
-                                    ("upper", q[:, j] > limits.upper[j] + LIMIT_TOL,
-                                     limits.upper[j])):
-                excess = np.abs(q[:, j] - lim)
-                violations += _intervals("position", j, names[j], bound, t, bad, excess,
-                                         q[:, j], lim)
-        for c in limits.coupled:
-            v = c.value(q)
-            j = c.adjust
-            for bound, bad, lim in (("lower", v < c.lower - LIMIT_TOL, c.lower),
-                                    ("upper", v > c.upper + LIMIT_TOL, c.upper)):
-                violations += _intervals("position", j, names[j], f"{c.name} {bound}", t, bad,
-                                         np.abs(v - lim), v, lim)
-    for kind, values, lim in (("velocity", qd, limits.velocity),
-                              ("acceleration", qdd, limits.acceleration),
-                              ("torque", tau, limits.torque)):
-        if lim is None:
-            continue
-        if values is None:
-            checked.pop(kind, None)
-            unchecked[kind] = "no values were given"
-            continue
-        mag = np.abs(values)
-        peak[kind] = mag.max(axis=0) / lim
-        for j in range(6):
-            bad = mag[:, j] > lim[j] * (1.0 + RATE_LIMIT_RTOL)
-            violations += _intervals(kind, j, names[j], "max", t, bad, mag[:, j],
-                                     values[:, j], None, lim[j])
-    order = {k: n for n, k in enumerate(KINDS)}
-    violations.sort(key=lambda v: (order[v.kind], v.joint, v.t_start))
-    return LimitReport(violations=tuple(violations), checked=checked, unchecked=unchecked,
-                       peak_ratio=peak)
-
-
-def _intervals(kind, j, name, bound, t, bad, score, values, lim, sym=None):
-    out = []
-    if not bad.any():
-        return out
-    edges = np.flatnonzero(np.diff(np.r_[0, bad.astype(np.int8), 0]))
-    for a, e in zip(edges[::2], edges[1::2], strict=True):
-        k = a + int(np.argmax(score[a:e]))
-        value = float(values[k])
-        limit = float(lim) if sym is None else float(np.copysign(sym, value))
-        out.append(LimitViolation(kind=kind, joint=j + 1, joint_name=name, bound=bound,
-                                  t_start=float(t[a]), t_end=float(t[e - 1]),
-                                  t_peak=float(t[k]), value=value, limit=limit))
-    return out
 
 
 # The mapping ------------------------------------------------------------------------------
@@ -407,12 +145,12 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
     """Map a Cartesian trajectory to joints, sampled every ``dt`` (see the module docstring).
 
     Args:
-        robot: a `planner.robots.robot.Robot` (with a DH table; its TCP is the tool point).
+        robot: a `planner.robots.model.robot.Robot` (with a DH table; its TCP is the tool point).
         position: the TCP position, a 3-D `planner.mj.Trajectory` in B, m.
         orientation: the tool orientation R_BT: one rotation (constant), a
             ``(times, rotations)`` pair or `KeyOrientations` (minimum-jerk keys by default),
-            a function of time, or a `FunctionOrientation` (`planner.robots.orientation`).
-            It must cover the position's time interval.
+            a function of time, or a `FunctionOrientation`
+            (`planner.robots.kinematics.orientation`). It must cover the position's time interval.
         dt: sampling step, s (the end time is always included).
         ik: ``"analytic"`` or ``"mixed"`` (RMR near singularities, §5.3).
         branch: start branch rule, ``"offline"`` (Eq. 5.3), ``"online"`` or 0…7.
@@ -426,12 +164,12 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
         tracking_tolerance: mixed IK: a TCP error above this (m, and rad) is a
             `SingularityError`.
         switch, switch_condition, omega_ps_max: mixed IK switching rule and thresholds
-            (see `planner.robots.mixed_ik.mixed_ik`: by default RMR takes over where the
+            (see `planner.robots.mapping.mixed_ik.mixed_ik`: by default RMR takes over where the
             condition number exceeds ω_max / 2; ``switch="omega_ps"`` is the seed's
             ω_ps > 50).
         lambda_max: mixed IK damping (Annexe C).
         max_joint_speed: mixed IK: optional cap on the RMR joint steps (rad/s), see
-            `planner.robots.mixed_ik.mixed_ik`.
+            `planner.robots.mapping.mixed_ik.mixed_ik`.
         jump_threshold: a joint step above this (rad) between samples is a discontinuity.
         payload: ``(mass kg, p_FP (3,) m)``: a point mass fixed in the flange frame F (a
             tool), included in the torques; ``None``: none.
@@ -469,7 +207,7 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
     X[:, 3, 3] = 1.0
     V = np.concatenate([o.angular_velocity, v], axis=1)
     A = np.concatenate([o.angular_acceleration, a], axis=1)
-    start = np.zeros(6) if q_start is None else _validate.joint_vector(q_start, "q_start")
+    start = np.zeros(6) if q_start is None else validate.joint_vector(q_start, "q_start")
     kin = Kinematics.of(robot)
     if ik == "analytic":
         q, labels, start_branch, errors = _analytic(robot, t, X, start, branch,
@@ -477,7 +215,7 @@ def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
         rmr = np.zeros(N, dtype=bool)
         damped = np.zeros(N, dtype=bool)
     else:
-        from planner.robots.mixed_ik import SWITCH_CONDITION, mixed_ik
+        from planner.robots.mapping.mixed_ik import SWITCH_CONDITION, mixed_ik
 
         m = mixed_ik(robot, t, X, q_start=start, branch=branch, switch=switch,
                      switch_condition=(SWITCH_CONDITION if switch_condition is None
@@ -643,7 +381,7 @@ def _central_difference(t: np.ndarray, q: np.ndarray, order: int) -> np.ndarray:
 
 
 def _torques(robot, q, qd, qdd, payload=None):
-    from planner.robots.rnea import ChainDynamics
+    from planner.robots.dynamics import ChainDynamics
 
     try:
         chain = ChainDynamics.from_robot(robot)
@@ -672,12 +410,7 @@ def _flange_to_last_link(robot, p_FP) -> np.ndarray:
 
 __all__ = [
     "DEFAULT_DT",
-    "KINDS",
     "TRACKING_TOLERANCE",
     "JointTrajectory",
-    "LimitReport",
-    "LimitViolation",
-    "Limits",
-    "check_limits",
     "map_trajectory",
 ]

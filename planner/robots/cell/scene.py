@@ -219,7 +219,7 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
     links) are filtered by Drake; so are those within welded groups (the base and every
     cell object, all welded to the world; the tool and the last link). Every other pair is
     a collision candidate, including the tool against the sheet — contact the task needs is
-    declared by whoever checks (see `planner.robots.collision`).
+    declared by whoever checks (see `planner.robots.cell.collision`).
 
     Raises:
         InputError: unknown robot, a model that is not a 6-axis arm, duplicate or clashing
@@ -237,23 +237,23 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
     from pydrake.multibody.tree import RevoluteJoint, SpatialInertia, UnitInertia
     from pydrake.systems.framework import DiagramBuilder
 
-    from planner.robots import _model_file
+    from planner.robots.model import files as model_files
 
     if tool is not None and not isinstance(tool, Pen):
-        raise InputError("must be a planner.viz.scene.Pen or None", name="tool",
+        raise InputError("must be a planner.robots.cell.scene.Pen or None", name="tool",
                          value=type(tool).__name__)
     if sheet is not None and not isinstance(sheet, Sheet):
-        raise InputError("must be a planner.viz.scene.Sheet or None", name="sheet",
+        raise InputError("must be a planner.robots.cell.scene.Sheet or None", name="sheet",
                          value=type(sheet).__name__)
     boxes = tuple(boxes)
     for i, box in enumerate(boxes):
         if not isinstance(box, CellBox):
-            raise InputError("must be a planner.viz.scene.CellBox", name="boxes", index=i,
+            raise InputError("must be a planner.robots.cell.scene.CellBox", name="boxes", index=i,
                              value=type(box).__name__)
 
-    path = _model_file.resolve(robot_name)
-    extras = _model_file.read_extras(path) if path.suffix.lower() == ".urdf" else \
-        _model_file.ModelExtras(robot_name=path.stem, base="base_link", flange="tool0",
+    path = model_files.resolve(robot_name)
+    extras = model_files.read_extras(path) if path.suffix.lower() == ".urdf" else \
+        model_files.ModelExtras(robot_name=path.stem, base="base_link", flange="tool0",
                                 dh=None, coupled=())
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)

@@ -7,7 +7,7 @@ which numpy evaluates for all samples at once. The tests check them against Drak
 `CalcJacobianSpatialVelocity` and `CalcBiasSpatialAcceleration` and against finite
 differences.
 
-Conventions (the same as `planner.robots.robot.Robot`): B the base frame (DH frame 0),
+Conventions (the same as `planner.robots.model.robot.Robot`): B the base frame (DH frame 0),
 T the TCP, fixed in the flange frame F (DH frame 6) by X_FT. Rows of the Jacobian are
 [ω_BT; v_BT] — angular velocity of T (rad/s) on top, then the velocity of the TCP point
 (m/s), both expressed in B — and columns are joints, so V_BT = J q̇. J̇q̇ has the same
@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import InputError
-from planner.robots import _validate
-from planner.robots.dh import DHTable
+from planner.robots import validate
+from planner.robots.kinematics.dh import DHTable
 
 #: Samples per vectorized pass (arrays that stay in cache).
 _CHUNK = 4096
@@ -47,7 +47,7 @@ class Kinematics:
     (N, 6), rad, and return arrays with the same leading shape.
 
     Attributes:
-        dh: the DH table (standard convention, see `planner.robots.dh`).
+        dh: the DH table (standard convention, see `planner.robots.kinematics.dh`).
         X_FT: pose of the TCP in the flange frame, (4, 4), m.
     """
 
@@ -70,7 +70,7 @@ class Kinematics:
     # Vectorized -------------------------------------------------------------------------
     def frames(self, q) -> np.ndarray:
         """DH frames 0…6 in B, (N, 7, 4, 4) (always with the leading N axis)."""
-        arr, _ = _validate.joints(q)
+        arr, _ = validate.joints(q)
         R, p = self._chain(arr)
         N = arr.shape[0]
         out = np.zeros((N, 7, 4, 4))
@@ -81,7 +81,7 @@ class Kinematics:
 
     def pose(self, q) -> np.ndarray:
         """X_BT, (4, 4) or (N, 4, 4), m. Equals `Robot.fk`."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         R, p = self._chain(arr)
         R_T, p_T = self._tcp(R[-1], p[-1])
         X = _poses(R_T, p_T)
@@ -89,7 +89,7 @@ class Kinematics:
 
     def pose_and_jacobian(self, q) -> tuple[np.ndarray, np.ndarray]:
         """(X_BT, J): (N, 4, 4) m and (N, 6, 6) — or (4, 4), (6, 6) for a single q."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         R, p = self._chain(arr)
         R_T, p_T = self._tcp(R[-1], p[-1])
         J = _jacobian(R, p, p_T)
@@ -104,7 +104,7 @@ class Kinematics:
     def bias_acceleration(self, q, qd) -> np.ndarray:
         """J̇q̇: the TCP's spatial acceleration in B at q̈ = 0, [α; a], (6,) or (N, 6)
         (rad/s², m/s²), for q (rad) and q̇ (rad/s). Equals `Robot.bias_acceleration`."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         out = self.jacobian_and_bias(arr, qd)[2]
         return out[0] if single else out
 
@@ -122,7 +122,7 @@ class Kinematics:
         resolved (σ_min² is below the rounding of σ_max²). Where it exceeds
         ``max_condition`` (J numerically singular) q̇ and q̈ are NaN: the caller decides.
         """
-        arr, _ = _validate.joints(q)
+        arr, _ = validate.joints(q)
         V = np.asarray(V, dtype=float)
         A = np.asarray(A, dtype=float)
         N = arr.shape[0]
@@ -159,8 +159,8 @@ class Kinematics:
     def jacobian_and_bias(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(X_BT, J, J̇q̇) for q and q̇ of shape (N, 6) in one pass over the DH frames:
         (N, 4, 4) m, (N, 6, 6), (N, 6) rad/s² and m/s²."""
-        arr, _ = _validate.joints(q)
-        vel, _ = _validate.joints(qd, "qd")
+        arr, _ = validate.joints(q)
+        vel, _ = validate.joints(qd, "qd")
         if vel.shape != arr.shape:
             raise InputError("must have the same shape as q", name="qd",
                              value=vel.shape, valid=f"shape {arr.shape}")

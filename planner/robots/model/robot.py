@@ -20,10 +20,16 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, RevoluteJoint
 
 from planner.errors import InputError
-from planner.robots import _model_file, _validate
-from planner.robots.dh import DHTable
-from planner.robots.ik import BRANCH_NAMES, N_BRANCHES, ArmGeometry, nearest_representative
-from planner.robots.limits import CoupledLimit, JointLimits
+from planner.robots import validate
+from planner.robots.kinematics.dh import DHTable
+from planner.robots.kinematics.ik import (
+    BRANCH_NAMES,
+    N_BRANCHES,
+    ArmGeometry,
+    nearest_representative,
+)
+from planner.robots.model import files as model_files
+from planner.robots.model.limits import CoupledLimit, JointLimits
 
 #: Reachability codes of `IKResult.status`.
 OK, UNREACHABLE, BEYOND_LIMITS = 0, 1, 2
@@ -96,8 +102,8 @@ class Robot:
         (``base_link`` and ``tool0`` unless its ``planner:kinematics`` names others).
         """
         path = Path(path)
-        extras = _model_file.read_extras(path) if path.suffix.lower() == ".urdf" else \
-            _model_file.ModelExtras(robot_name=path.stem, base="base_link", flange="tool0",
+        extras = model_files.read_extras(path) if path.suffix.lower() == ".urdf" else \
+            model_files.ModelExtras(robot_name=path.stem, base="base_link", flange="tool0",
                                     dh=None, coupled=())
         plant = MultibodyPlant(time_step=0.0)
         try:
@@ -158,7 +164,7 @@ class Robot:
     def with_tcp(self, X_FT) -> Robot:
         """The same robot with its TCP at X_FT (4×4 pose of the TCP in the flange frame, m).
         The plant is shared."""
-        arr, single = _validate.poses(X_FT, "X_FT")
+        arr, single = validate.poses(X_FT, "X_FT")
         if not single:
             raise InputError("must be one 4×4 transform", name="X_FT",
                              value=arr.shape)
@@ -184,7 +190,7 @@ class Robot:
 
     def within_limits(self, q) -> np.ndarray | bool:
         """Whether q (6,) or (N, 6), rad, satisfies every position limit, coupled included."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         ok = self.limits.within(arr)
         return bool(ok[0]) if single else ok
 
@@ -192,7 +198,7 @@ class Robot:
         """Each joint of q moved by a multiple of 2π to the representative within its limits
         nearest to q_ref (rad; default 0), or the nearest one overall where none is within.
         This is how joints whose range exceeds 2π (joint 6, FANUC's joint 4) are chosen."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         ref = self._reference(q_ref, arr.shape[0])
         out = nearest_representative(arr, ref, self.limits.lower, self.limits.upper)
         return out[0] if single else out
@@ -201,7 +207,7 @@ class Robot:
     def fk(self, q) -> np.ndarray:
         """Pose X_BT of the TCP in the base frame for q (6,) or (N, 6), rad: (4, 4) or
         (N, 4, 4), metres. Uses the DH product (vectorized); equals `fk_plant` to ~1e-15."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         if self.dh is None:
             return self.fk_plant(q)
         X = self.dh.fk(arr) @ self.X_FT
@@ -209,7 +215,7 @@ class Robot:
 
     def fk_plant(self, q) -> np.ndarray:
         """As `fk`, computed by the plant (one sample at a time)."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         out = np.empty((arr.shape[0], 4, 4))
         for i, qi in enumerate(arr):
             self._set(qi)
@@ -224,7 +230,7 @@ class Robot:
         velocity of the TCP point (m/s), both expressed in B (Drake's order); columns are
         joints, so V_BT = J q̇.
         """
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         p_FT = self.X_FT[:3, 3].copy()
         out = np.empty((arr.shape[0], 6, 6))
         for i, qi in enumerate(arr):
@@ -238,8 +244,8 @@ class Robot:
     def bias_acceleration(self, q, qd) -> np.ndarray:
         """J̇q̇: the TCP's spatial acceleration in B at q̈ = 0, [α; a], (6,) or (N, 6)
         (rad/s², m/s²), same row order as `jacobian`; so A_BT = J q̈ + J̇q̇."""
-        arr, single = _validate.joints(q)
-        vel, _ = _validate.joints(qd, "qd")
+        arr, single = validate.joints(q)
+        vel, _ = validate.joints(qd, "qd")
         self._same_count(arr, vel, "qd")
         p_FT = self.X_FT[:3, 3].copy()
         out = np.empty((arr.shape[0], 6))
@@ -257,9 +263,9 @@ class Robot:
         """Joint torques τ = M(q) q̈ + C(q, q̇) q̇ − τ_g(q) the motors must apply (N·m), for
         samples q, q̇, q̈ of shape (6,) or (N, 6) (rad, rad/s, rad/s²); no friction, no
         payload beyond the model's links (Drake's `CalcInverseDynamics`, gravity included)."""
-        arr, single = _validate.joints(q)
-        vel, _ = _validate.joints(qd, "qd")
-        acc, _ = _validate.joints(qdd, "qdd")
+        arr, single = validate.joints(q)
+        vel, _ = validate.joints(qd, "qd")
+        acc, _ = validate.joints(qdd, "qdd")
         self._same_count(arr, vel, "qd")
         self._same_count(arr, acc, "qdd")
         forces = MultibodyForces(self.plant)
@@ -276,7 +282,7 @@ class Robot:
     def gravity_torques(self, q) -> np.ndarray:
         """Torques that hold the arm still against gravity at q (N·m): −τ_g(q), (6,) or
         (N, 6); equals `inverse_dynamics(q, 0, 0)`."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         out = np.empty((arr.shape[0], 6))
         for i, qi in enumerate(arr):
             self._set(qi)
@@ -285,7 +291,7 @@ class Robot:
 
     def mass_matrix(self, q) -> np.ndarray:
         """Joint-space mass matrix M(q) (kg·m²), (6, 6) or (N, 6, 6)."""
-        arr, single = _validate.joints(q)
+        arr, single = validate.joints(q)
         out = np.empty((arr.shape[0], 6, 6))
         ix = np.ix_(self._q_index, self._q_index)
         for i, qi in enumerate(arr):
@@ -296,14 +302,14 @@ class Robot:
     # Inverse kinematics -----------------------------------------------------------------
     @property
     def branch_names(self) -> tuple[str, ...]:
-        """Names of the 8 IK branches, by index (see `planner.robots.ik`)."""
+        """Names of the 8 IK branches, by index (see `planner.robots.kinematics.ik`)."""
         return BRANCH_NAMES
 
     def ik(self, X_BT, q_ref=None) -> np.ndarray:
         """All 8 analytic IK solutions of TCP poses X_BT (4, 4) or (N, 4, 4) (m):
         (8, 6) or (N, 8, 6) rad, NaN rows where a branch has none (out of reach).
 
-        Branches are ordered as documented in `planner.robots.ik` (branch 0 = front
+        Branches are ordered as documented in `planner.robots.kinematics.ik` (branch 0 = front
         shoulder, elbow up, q5 ≥ 0). Solutions beyond the joint limits are returned too;
         `reachability` tells which. q_ref (6,) or (N, 6), rad, default 0: each joint is
         the representative (±2π) within limits nearest to it, and it gives q4 at a wrist
@@ -316,7 +322,7 @@ class Robot:
         """The analytic solutions of X_BT (4, 4) or (N, 4, 4) with their status per pose and
         branch (always with a leading N axis; see `IKResult`)."""
         geometry = self._require_ik()
-        X, _ = _validate.poses(X_BT)
+        X, _ = validate.poses(X_BT)
         ref = self._reference(q_ref, X.shape[0])
         X_BF = X @ np.linalg.inv(self.X_FT) if not np.array_equal(self.X_FT, np.eye(4)) else X
         raw = geometry.solve(X_BF, ref)
@@ -337,7 +343,7 @@ class Robot:
     def _reference(self, q_ref, n: int) -> np.ndarray:
         if q_ref is None:
             return np.zeros((n, 6))
-        ref, single = _validate.joints(q_ref, "q_ref")
+        ref, single = validate.joints(q_ref, "q_ref")
         if single:
             return np.broadcast_to(ref, (n, 6))
         if ref.shape[0] != n:

@@ -9,7 +9,7 @@ Given via points x_k of the TCP position at via times t_k, and the tool orientat
 * q_a(t): the joint-space minimum-jerk trajectory through the joint configurations
   q_k = q_c(t_k) (the IK of the via poses on q_c's branch), with optimal joint jerk
   J_a* = ½∫‖q⃛_a‖² dt;
-* q(t): RMR (`planner.robots.rmr`, Eq. 5.4) that follows x_c exactly (T = position) and
+* q(t): RMR (`planner.robots.mapping.rmr`, Eq. 5.4) that follows x_c exactly (T = position) and
   uses the redundant orientation to follow the hybrid criterion (Eq. 5.9)
 
       h = α K (q_c − q) + (1 − α) K (q_a − q)         (K_c = K_a = K, as the seed takes)
@@ -36,10 +36,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import InputError
-from planner.robots.kinematics import Kinematics
-from planner.robots.mapping import DEFAULT_DT, JointTrajectory, map_trajectory
-from planner.robots.orientation import as_orientation
-from planner.robots.rmr import RMRResult, TargetTracking, track
+from planner.robots.kinematics.fk import Kinematics
+from planner.robots.kinematics.orientation import as_orientation
+from planner.robots.mapping.map import DEFAULT_DT, JointTrajectory, map_trajectory
+from planner.robots.mapping.rmr import RMRResult, TargetTracking, track
 
 #: RMR convergence tolerance used for q (m): tight, because jerk is a third derivative.
 MIXED_MJ_TOLERANCE = 1e-12
@@ -144,7 +144,7 @@ def mixed_minimum_jerk(robot, times, points, orientation, *, alpha: float = 0.0,
     """The mixed Cartesian/joint minimum-jerk trajectory of §5.4.
 
     Args:
-        robot: a `planner.robots.robot.Robot`.
+        robot: a `planner.robots.model.robot.Robot`.
         times: via times t_k, (n,), strictly increasing, s.
         points: TCP via positions x_k, (n, 3), m (in B).
         orientation: the tool orientation of the Cartesian path (anything
@@ -157,7 +157,7 @@ def mixed_minimum_jerk(robot, times, points, orientation, *, alpha: float = 0.0,
         feedforward: add the targets' rates (α q̇_c + (1 − α) q̇_a) to h, removing the lag
             of the plain criterion (an extension; the seed's Eq. 5.9 has none).
         formulation: the RMR form, ``"projected"`` (default) or ``"seed"`` (Eq. 5.4 as
-            printed), see `planner.robots.rmr`.
+            printed), see `planner.robots.mapping.rmr`.
         tolerance: RMR convergence tolerance (m), tight because jerk is a third derivative.
         jerk_step: grid step (s) of the sampled jerk costs (a multiple of dt is used).
     """
@@ -220,7 +220,7 @@ def mixed_minimum_jerk(robot, times, points, orientation, *, alpha: float = 0.0,
              "q_a": sampled_jerk_cost(t, q_a, stride=stride),
              "q": sampled_jerk_cost(t, q, stride=stride),
              "q_c": sampled_jerk_cost(t, q_c, stride=stride)}
-    from planner.robots.orientation import log_so3
+    from planner.robots.kinematics.orientation import log_so3
 
     R_c = np.asarray(mapped.X_BT)[:, :3, :3]
     change = np.linalg.norm(log_so3(np.swapaxes(R_c, 1, 2) @ X_q[:, :3, :3]), axis=1)

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import InputError, LimitError, UnreachableError
-from planner.robots import _validate
-from planner.robots.ik import BRANCH_NAMES, N_BRANCHES, nearest_representative
+from planner.robots import validate
+from planner.robots.kinematics.ik import BRANCH_NAMES, N_BRANCHES, nearest_representative
 from planner.tolerances import JUMP_THRESHOLD, LIMIT_TOL
 
 #: |sin q5| below which a sample's solutions are recomputed with the previous joints as the
@@ -67,7 +67,7 @@ class BranchSwitch:
 
     Attributes:
         time: time of the sample where the new branch starts, s.
-        from_branch, to_branch: branch numbers (see `planner.robots.ik`).
+        from_branch, to_branch: branch numbers (see `planner.robots.kinematics.ik`).
         step: largest joint change between the two samples, rad.
         jump: whether ``step`` exceeds the jump threshold (a discontinuity).
     """
@@ -141,7 +141,7 @@ def choose_online(robot, times, X_BT, *, q_start=None, on_limit: str = "saturate
     the configuration and saturating when it leaves the limits.
 
     Args:
-        robot: a `planner.robots.robot.Robot`.
+        robot: a `planner.robots.model.robot.Robot`.
         times: sample times, (N,), strictly increasing, s.
         X_BT: TCP poses, (N, 4, 4), m.
         q_start: the joints before t0 (rad, (6,)); default the zero pose.
@@ -224,9 +224,9 @@ def _prepare(robot, times, X_BT, q_start, on_limit):
     if on_limit not in ("saturate", "raise"):
         raise InputError("unknown policy", name="on_limit", value=on_limit,
                          valid="'saturate' or 'raise'")
-    X, _ = _validate.poses(X_BT)
-    t = _validate.times(times, X.shape[0])
-    start = np.zeros(6) if q_start is None else _validate.joint_vector(q_start, "q_start")
+    X, _ = validate.poses(X_BT)
+    t = validate.times(times, X.shape[0])
+    start = np.zeros(6) if q_start is None else validate.joint_vector(q_start, "q_start")
     return t, X, reachable_everywhere(robot, t, X, start), start
 
 

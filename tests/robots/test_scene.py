@@ -1,4 +1,4 @@
-"""The cell diagram (planner.viz.scene): bodies, frames against the DH model, geometry that
+"""The cell diagram (planner.robots.cell.scene): bodies, frames against the DH model, geometry that
 contains what is drawn, and input errors."""
 
 import functools
@@ -9,7 +9,7 @@ from pydrake.geometry import Box, Cylinder, Role
 
 from planner import robots
 from planner.errors import InputError
-from planner.viz.scene import CellBox, Pen, Sheet, build_scene, translation
+from planner.robots.cell.scene import CellBox, Pen, Sheet, build_scene, translation
 
 FANUC, ABB = "fanuc_lrmate200ic", "abb_irb120"
 

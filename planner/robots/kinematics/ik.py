@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import InputError
-from planner.robots.dh import DHTable
+from planner.robots.kinematics.dh import DHTable
 from planner.tolerances import REACH_TOL, SHOULDER_SINGULAR_TOL, WRIST_SINGULAR_TOL
 
 #: Number of analytic solutions (branches).

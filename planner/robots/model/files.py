@@ -20,7 +20,7 @@ from pathlib import Path
 from lxml import etree
 
 from planner.errors import InputError
-from planner.robots.dh import DHTable
+from planner.robots.kinematics.dh import DHTable
 
 NAMESPACE = "urn:planner:robots"
 
