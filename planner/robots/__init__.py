@@ -47,7 +47,7 @@ _LAZY = {
     "choose_online": "mapping.choice",
     "choose_offline": "mapping.choice",
     "map_trajectory": "mapping.map",
-    "Limits": "mapping.limits",
+    "Limits": "model.limits",
     "mixed_ik": "mapping.mixed_ik",
     "mixed_minimum_jerk": "mapping.mixed_mj",
 }

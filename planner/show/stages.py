@@ -154,11 +154,10 @@ def limits_of(show, robot):
     hint = {"acceleration": "give limits.acceleration in the show file (deg/s², per "
                             "joint) to check them",
             "torque": "give limits.torque in the show file (N·m, per joint) to check them"}
-    missing = {kind: why.split("; pass ")[0] + "; " + hint[kind] if kind in hint else why
-               for kind, why in limits.missing.items()}
+    hints = {kind: hint.get(kind, how) for kind, how in limits.hints.items()}
     sources = {kind: "show file" if src == "user" else src
                for kind, src in limits.sources.items()}
-    return dataclasses.replace(limits, missing=missing, sources=sources)
+    return dataclasses.replace(limits, hints=hints, sources=sources)
 
 
 def payload_of(show):

@@ -12,7 +12,8 @@ from planner import robots
 from planner.errors import InputError, LimitError
 from planner.export import check_exportable, export_plan, fit_limits
 from planner.mj import mjtf
-from planner.robots.mapping.limits import Limits, check_limits
+from planner.robots.mapping.limits import check_limits
+from planner.robots.model.limits import Limits
 
 FAST = 0.15   # s: the 1.2 s pen path eight times faster breaks the speed limits
 

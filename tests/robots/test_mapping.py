@@ -12,8 +12,9 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
 from planner.mj import mjtf, point_to_point
 from planner.robots.kinematics.orientation import KeyOrientations, log_so3
-from planner.robots.mapping.limits import Limits, check_limits
+from planner.robots.mapping.limits import check_limits
 from planner.robots.mapping.map import map_trajectory
+from planner.robots.model.limits import Limits
 from planner.tolerances import MAPPING_POSE_TOL, MAPPING_RATE_RTOL
 
 NAMES = ["abb_irb120", "fanuc_lrmate200ic"]

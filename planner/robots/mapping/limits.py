@@ -1,129 +1,23 @@
 """The limit check along a sampled joint trajectory and its report.
 
 `check_limits` compares positions (and coupled limits), speeds, accelerations and torques
-with a `Limits` and returns a `LimitReport`: every `LimitViolation` (kind, joint, interval,
-peak), what was checked (and where its limits came from) and what was not (and why).
+with a `planner.robots.Limits` (the limit model, `planner.robots.model.limits`) and returns
+a `LimitReport`: every `LimitViolation` (kind, joint, interval, peak), what was checked
+(and where its limits came from) and what was not (and why).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from planner._checks import positive_array
-from planner.robots.model.limits import CoupledLimit
+from planner.robots.model.limits import KINDS, UNITS, Limits
 from planner.tolerances import LIMIT_TOL
 
 #: A speed, acceleration or torque counts as beyond its limit when |value| exceeds
 #: limit·(1 + RATE_LIMIT_RTOL); positions use `LIMIT_TOL` (rad).
 RATE_LIMIT_RTOL = 1e-9
-
-KINDS = ("position", "velocity", "acceleration", "torque")
-UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "torque": "N·m"}
-
-
-# Limits ---------------------------------------------------------------------------------
-@dataclass(frozen=True, kw_only=True)
-class Limits:
-    """What to check along a joint trajectory (SI units, per joint, symmetric for rates).
-
-    Build it with `Limits.of(robot, ...)`. A field set to ``None`` is not checked, and the
-    report says so with the reason in ``missing``.
-
-    Attributes:
-        lower, upper: position limits, (6,), rad.
-        coupled: coupled position limits (e.g. FANUC's J3 = q3 − q2).
-        velocity: |q̇| limits, (6,), rad/s.
-        acceleration: |q̈| limits, (6,), rad/s².
-        torque: |τ| limits, (6,), N·m.
-        sources: where each checked kind came from (``"model file"`` or ``"user"``).
-        missing: why each unchecked kind is not checked.
-    """
-
-    lower: np.ndarray | None
-    upper: np.ndarray | None
-    coupled: tuple[CoupledLimit, ...] = ()
-    velocity: np.ndarray | None = None
-    acceleration: np.ndarray | None = None
-    torque: np.ndarray | None = None
-    sources: dict = field(default_factory=dict)
-    missing: dict = field(default_factory=dict)
-
-    @classmethod
-    def of(cls, robot, *, position=True, velocity=None, acceleration=None,
-           torque=None) -> Limits:
-        """The limits to check for ``robot``.
-
-        Args:
-            robot: a `planner.robots.model.robot.Robot`.
-            position: check the model file's position and coupled limits (default True).
-            velocity: ``None`` for the model file's speed limits, ``False`` to skip, or
-                your own (scalar or (6,), rad/s).
-            acceleration: your joint acceleration limits (scalar or (6,), rad/s²);
-                ``None``: not checked (none are published for these arms).
-            torque: your joint torque limits (scalar or (6,), N·m); ``None``: the model
-                file's effort limits if it has finite ones, else not checked.
-        """
-        name = robot.name
-        sources, missing = {}, {}
-        lower = upper = None
-        coupled = ()
-        if position:
-            lower, upper = robot.joint_limits
-            coupled = robot.coupled_limits
-            sources["position"] = "model file"
-        else:
-            missing["position"] = "disabled by the caller (position=False)"
-        if velocity is None:
-            vel = robot.velocity_limits
-            sources["velocity"] = "model file"
-        elif velocity is False:
-            vel = None
-            missing["velocity"] = "disabled by the caller (velocity=False)"
-        else:
-            vel = _positive(velocity, "velocity", "rad/s")
-            sources["velocity"] = "user"
-        if acceleration is None:
-            acc = None
-            missing["acceleration"] = (f"no joint acceleration limits are published for "
-                                       f"{name}; pass Limits.of(robot, acceleration=...) "
-                                       "(rad/s²) to check them")
-        else:
-            acc = _positive(acceleration, "acceleration", "rad/s²")
-            sources["acceleration"] = "user"
-        if torque is None:
-            effort = _model_effort_limits(robot)
-            if effort is not None:
-                tau = effort
-                sources["torque"] = "model file"
-            else:
-                tau = None
-                missing["torque"] = (f"the model file of {name} carries no effort limits "
-                                     "(the manufacturer publishes no joint torque limits); "
-                                     "pass Limits.of(robot, torque=...) (N·m) to check them")
-        else:
-            tau = _positive(torque, "torque", "N·m")
-            sources["torque"] = "user"
-        return cls(lower=lower, upper=upper, coupled=coupled, velocity=vel,
-                   acceleration=acc, torque=tau, sources=sources, missing=missing)
-
-
-def _positive(value, name: str, unit: str) -> np.ndarray:
-    arr = positive_array(value, name, (6,), unit)
-    arr.setflags(write=False)
-    return arr
-
-
-def _model_effort_limits(robot) -> np.ndarray | None:
-    plant = robot.plant
-    out = np.full(6, np.inf)
-    for idx in plant.GetJointActuatorIndices():
-        act = plant.get_joint_actuator(idx)
-        name = act.joint().name()
-        if name in robot.joint_names:
-            out[robot.joint_names.index(name)] = act.effort_limit()
-    return out if np.all(np.isfinite(out)) and np.all(out > 0) else None
 
 
 @dataclass(frozen=True)
@@ -224,7 +118,7 @@ def check_limits(robot, times, q, qd=None, qdd=None, tau=None, *,
     t = np.asarray(times, dtype=float)
     names = robot.joint_names
     violations = []
-    checked, unchecked = dict(limits.sources), dict(limits.missing)
+    checked, unchecked = dict(limits.sources), limits.unchecked()
     peak = {}
     if limits.lower is not None:
         for j in range(6):
@@ -278,12 +172,4 @@ def _intervals(kind, j, name, bound, t, bad, score, values, lim, sym=None):
     return out
 
 
-__all__ = [
-    "KINDS",
-    "RATE_LIMIT_RTOL",
-    "UNITS",
-    "LimitReport",
-    "LimitViolation",
-    "Limits",
-    "check_limits",
-]
+__all__ = ["RATE_LIMIT_RTOL", "LimitReport", "LimitViolation", "check_limits"]

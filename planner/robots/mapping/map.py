@@ -44,9 +44,10 @@ from planner.robots.kinematics.ik import BRANCH_NAMES
 from planner.robots.kinematics.orientation import as_orientation, log_so3
 from planner.robots.mapping.choice import reachable_everywhere
 from planner.robots.mapping.dls import LAMBDA_MAX, OMEGA_MAX
-from planner.robots.mapping.limits import LimitReport, Limits, check_limits
+from planner.robots.mapping.limits import LimitReport, check_limits
 from planner.robots.mapping.rmr import OMEGA_PS_MAX
 from planner.robots.mapping.tracking import Tracks, choose_start
+from planner.robots.model.limits import Limits
 from planner.tolerances import JUMP_THRESHOLD
 
 #: Default sampling step of the mapping, s (1 kHz).

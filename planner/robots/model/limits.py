@@ -1,4 +1,5 @@
-"""Joint limits: per-joint position and speed bounds, and coupled (linear) position bounds.
+"""The limit model: per-joint position, speed, acceleration and torque bounds, and coupled
+(linear) position bounds (`Limits`, `CoupledLimit`).
 
 A coupled limit bounds a linear combination of joints, lower ≤ Σ_k c_k q_k ≤ upper. It is
 how the FANUC controller's J3 (measured from the horizontal, J3_controller = q3 − q2 in the
@@ -7,10 +8,11 @@ model's convention) is checked without approximating it by a bound on q3 alone. 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner._checks import positive_array
 from planner.errors import InputError
 from planner.tolerances import LIMIT_TOL
 
@@ -48,36 +50,130 @@ class CoupledLimit:
         return np.asarray(q) @ self.coefficients
 
 
+#: The kinds of limit, in report order, and their SI units.
+KINDS = ("position", "velocity", "acceleration", "torque")
+UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²", "torque": "N·m"}
+
+
 @dataclass(frozen=True, eq=False, kw_only=True)
-class JointLimits:
-    """Position bounds (rad), speed bounds (rad/s) and coupled bounds of an arm.
+class Limits:
+    """The joint limits of an arm, and which of them to check (SI units, per joint,
+    symmetric for rates).
+
+    `Robot.limits` holds the model file's (positions, coupled positions, speeds);
+    `Limits.of(robot, ...)` adds your own and says what stays unchecked. A field set to
+    ``None`` is not checked, and the limit report says so: the reason in ``missing``, how to
+    give the limits in ``hints`` (for the Python API; a front end replaces the hint with
+    its own, e.g. ``dataclasses.replace(limits, hints=...)``).
 
     Attributes:
-        lower, upper: per-joint position limits, shape (n,), rad.
-        velocity: per-joint speed limits (symmetric), shape (n,), rad/s.
-        coupled: coupled position limits, checked together with the per-joint ones.
+        lower, upper: position limits, (6,), rad.
+        coupled: coupled position limits (e.g. FANUC's J3 = q3 − q2).
+        velocity: |q̇| limits, (6,), rad/s.
+        acceleration: |q̈| limits, (6,), rad/s².
+        torque: |τ| limits, (6,), N·m.
+        sources: where each checked kind came from (``"model file"`` or ``"user"``).
+        missing: why each unchecked kind is not checked (the reason alone).
+        hints: for some unchecked kinds, how to give them (e.g. ``"pass Limits.of(robot,
+            acceleration=...) (rad/s²) to check them"``).
     """
 
-    lower: np.ndarray
-    upper: np.ndarray
-    velocity: np.ndarray
+    lower: np.ndarray | None
+    upper: np.ndarray | None
     coupled: tuple[CoupledLimit, ...] = ()
+    velocity: np.ndarray | None = None
+    acceleration: np.ndarray | None = None
+    torque: np.ndarray | None = None
+    sources: dict = field(default_factory=dict)
+    missing: dict = field(default_factory=dict)
+    hints: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        for name in ("lower", "upper", "velocity"):
-            arr = np.array(getattr(self, name), dtype=float)
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
+        for name in ("lower", "upper", "velocity", "acceleration", "torque"):
+            value = getattr(self, name)
+            if value is not None:
+                arr = np.array(value, dtype=float)
+                arr.setflags(write=False)
+                object.__setattr__(self, name, arr)
         object.__setattr__(self, "coupled", tuple(self.coupled))
+
+    @classmethod
+    def of(cls, robot, *, position=True, velocity=None, acceleration=None,
+           torque=None) -> Limits:
+        """The limits to check for ``robot``.
+
+        Args:
+            robot: a `planner.robots.Robot`.
+            position: check the model file's position and coupled limits (default True).
+            velocity: ``None`` for the model file's speed limits, ``False`` to skip, or
+                your own (scalar or (6,), rad/s).
+            acceleration: your joint acceleration limits (scalar or (6,), rad/s²);
+                ``None``: not checked (none are published for these arms).
+            torque: your joint torque limits (scalar or (6,), N·m); ``None``: the model
+                file's effort limits if it has finite ones, else not checked.
+        """
+        name = robot.name
+        sources, missing, hints = {}, {}, {}
+        lower = upper = None
+        coupled = ()
+        if position:
+            lower, upper = robot.joint_limits
+            coupled = robot.coupled_limits
+            sources["position"] = "model file"
+        else:
+            missing["position"] = "disabled by the caller (position=False)"
+        if velocity is None:
+            vel = robot.velocity_limits
+            sources["velocity"] = "model file"
+        elif velocity is False:
+            vel = None
+            missing["velocity"] = "disabled by the caller (velocity=False)"
+        else:
+            vel = _positive(velocity, "velocity", "rad/s")
+            sources["velocity"] = "user"
+        if acceleration is None:
+            acc = None
+            missing["acceleration"] = ("no joint acceleration limits are published for "
+                                       f"{name}")
+            hints["acceleration"] = ("pass Limits.of(robot, acceleration=...) (rad/s²) to "
+                                     "check them")
+        else:
+            acc = _positive(acceleration, "acceleration", "rad/s²")
+            sources["acceleration"] = "user"
+        if torque is None:
+            effort = _model_effort_limits(robot)
+            if effort is not None:
+                tau = effort
+                sources["torque"] = "model file"
+            else:
+                tau = None
+                missing["torque"] = (f"the model file of {name} carries no effort limits "
+                                     "(the manufacturer publishes no joint torque limits)")
+                hints["torque"] = "pass Limits.of(robot, torque=...) (N·m) to check them"
+        else:
+            tau = _positive(torque, "torque", "N·m")
+            sources["torque"] = "user"
+        return cls(lower=lower, upper=upper, coupled=coupled, velocity=vel,
+                   acceleration=acc, torque=tau, sources=sources, missing=missing,
+                   hints=hints)
+
+    def unchecked(self) -> dict:
+        """Each unchecked kind with the sentence the limit report gives: the reason, then
+        ``"; "`` and the hint when there is one."""
+        return {kind: f"{why}; {self.hints[kind]}" if kind in self.hints else why
+                for kind, why in self.missing.items()}
 
     @property
     def n(self) -> int:
         return self.lower.size
 
     def violations(self, q: np.ndarray, tol: float = LIMIT_TOL) -> np.ndarray:
-        """Which joints are beyond a limit, shape (..., n) bool. A violated coupled limit is
-        attributed to the joint it adjusts. NaN entries count as violations."""
+        """Which joints are beyond a position limit, shape (..., n) bool. A violated coupled
+        limit is attributed to the joint it adjusts. NaN entries count as violations. All
+        False when positions are not checked."""
         q = np.asarray(q, dtype=float)
+        if self.lower is None:
+            return np.zeros(q.shape, dtype=bool)
         bad = ~((q >= self.lower - tol) & (q <= self.upper + tol))
         for lim in self.coupled:
             v = lim.value(q)
@@ -94,6 +190,8 @@ class JointLimits:
         limit restored by moving its ``adjust`` joint (and clipping that joint again). If a
         coupled and a per-joint bound cannot both hold, the per-joint bound wins (the result
         is then still reported as violating by `violations`)."""
+        if self.lower is None:
+            return np.array(q, dtype=float)
         out = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
         for lim in self.coupled:
             v = lim.value(out)
@@ -102,3 +200,24 @@ class JointLimits:
             j = lim.adjust
             out[..., j] = np.clip(out[..., j] + shift, self.lower[j], self.upper[j])
         return out
+
+
+def _positive(value, name: str, unit: str) -> np.ndarray:
+    arr = positive_array(value, name, (6,), unit)
+    arr.setflags(write=False)
+    return arr
+
+
+def _model_effort_limits(robot) -> np.ndarray | None:
+    """The model file's effort limits, (6,) N·m, or None unless all are finite and > 0."""
+    plant = robot.plant
+    out = np.full(6, np.inf)
+    for idx in plant.GetJointActuatorIndices():
+        act = plant.get_joint_actuator(idx)
+        name = act.joint().name()
+        if name in robot.joint_names:
+            out[robot.joint_names.index(name)] = act.effort_limit()
+    return out if np.all(np.isfinite(out)) and np.all(out > 0) else None
+
+
+__all__ = ["KINDS", "UNITS", "CoupledLimit", "Limits"]

@@ -29,7 +29,7 @@ from planner.robots.kinematics.ik import (
     nearest_representative,
 )
 from planner.robots.model import files as model_files
-from planner.robots.model.limits import CoupledLimit, JointLimits
+from planner.robots.model.limits import CoupledLimit, Limits
 
 #: Reachability codes of `IKResult.status`.
 OK, UNREACHABLE, BEYOND_LIMITS = 0, 1, 2
@@ -83,7 +83,7 @@ class Robot:
     name: str
     model_path: Path
     joint_names: tuple[str, ...]
-    limits: JointLimits
+    limits: Limits
     dh: DHTable | None
     X_FT: np.ndarray
     plant: MultibodyPlant
@@ -152,8 +152,8 @@ class Robot:
                                  source=str(path))
             coupled.append(CoupledLimit(name=spec.name, coefficients=c, lower=spec.lower,
                                         upper=spec.upper, adjust=names.index(spec.adjust)))
-        limits = JointLimits(lower=lower, upper=upper, velocity=velocity,
-                             coupled=tuple(coupled))
+        limits = Limits(lower=lower, upper=upper, velocity=velocity, coupled=tuple(coupled),
+                        sources={"position": "model file", "velocity": "model file"})
         geometry = ArmGeometry(extras.dh) if extras.dh is not None else None
         X_FT = np.eye(4)
         X_FT.setflags(write=False)
