@@ -23,6 +23,7 @@ import numpy as np
 
 from planner.errors import InputError
 from planner.robots import validate
+from planner.robots.kinematics.so3 import cross, skew
 
 #: Samples per vectorized pass.
 _CHUNK = 4096
@@ -172,24 +173,24 @@ class ChainDynamics:
             c, s = np.cos(q[i]), np.sin(q[i])
             z = _matvec_const(R_F, u)  # joint axis in W
             # R_M = R_F Rot(u, q) = c R_F + s R_F [u]× + (1 − c) (R_F u) uᵀ (Rodrigues).
-            R_M = (c * R_F + s * _rot_const(R_F, _skew_const(u))
+            R_M = (c * R_F + s * _rot_const(R_F, skew(u))
                    + (1.0 - c) * z[:, None, :] * u[None, :, None])
             R_MC, p_MC = self.X_MC[i, :3, :3], self.X_MC[i, :3, 3]
             R_C = _rot_const(R_M, R_MC)
             p_C = o + _matvec_const(R_M, p_MC)
             # Joint origin o is fixed in the parent: its acceleration from the parent's.
             d = o - o_prev
-            a_o = a_o + _cross(omega_dot, d) + _cross(omega, _cross(omega, d))
-            omega_dot = omega_dot + z * qdd[i] + _cross(omega, z * qd[i])
+            a_o = a_o + cross(omega_dot, d) + cross(omega, cross(omega, d))
+            omega_dot = omega_dot + z * qdd[i] + cross(omega, z * qd[i])
             omega = omega + z * qd[i]
             cpos = p_C + _matvec_const(R_C, self.com[i])
             r = cpos - o
-            a_c = a_o + _cross(omega_dot, r) + _cross(omega, _cross(omega, r))
+            a_c = a_o + cross(omega_dot, r) + cross(omega, cross(omega, r))
             # Euler's equation in the body frame, rotated back to W.
             I = self.inertia[i]
             w_b = _matvec_transposed(R_C, omega)
             wd_b = _matvec_transposed(R_C, omega_dot)
-            Nm_b = _const_matvec(I, wd_b) + _cross(w_b, _const_matvec(I, w_b))
+            Nm_b = _const_matvec(I, wd_b) + cross(w_b, _const_matvec(I, w_b))
             z_all.append(z)
             o_all.append(o)
             c_all.append(cpos)
@@ -202,19 +203,15 @@ class ChainDynamics:
         o_next = None
         for i in range(5, -1, -1):
             o = o_all[i]
-            n_new = Nm_all[i] + _cross(c_all[i] - o, F_all[i]) + n
+            n_new = Nm_all[i] + cross(c_all[i] - o, F_all[i]) + n
             if o_next is not None:
-                n_new = n_new + _cross(o_next - o, f)
+                n_new = n_new + cross(o_next - o, f)
             f = F_all[i] + f
             n = n_new
             tau[i] = (z_all[i] * n).sum(axis=0)
             o_next = o
         return tau
 
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _matvec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -243,7 +240,3 @@ def _rot_const(A: np.ndarray, C: np.ndarray) -> np.ndarray:
     for k in range(3):
         out[:, k] = A[:, 0] * C[0, k] + A[:, 1] * C[1, k] + A[:, 2] * C[2, k]
     return out
-
-
-def _skew_const(u: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])

@@ -10,7 +10,7 @@ from planner import robots
 from planner.errors import InputError
 from planner.robots.dynamics import ChainDynamics
 from planner.robots.kinematics.fk import Kinematics
-from planner.robots.kinematics.orientation import log_so3
+from planner.robots.kinematics.so3 import log_so3
 from planner.tolerances import BIAS_RTOL, JACOBIAN_TOL, RNEA_RTOL
 
 NAMES = ["abb_irb120", "fanuc_lrmate200ic"]

@@ -11,7 +11,8 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
 from planner.mj import mjtf, point_to_point
-from planner.robots.kinematics.orientation import KeyOrientations, log_so3
+from planner.robots.kinematics.orientation import KeyOrientations
+from planner.robots.kinematics.so3 import log_so3
 from planner.robots.mapping.limits import check_limits
 from planner.robots.mapping.map import map_trajectory
 from planner.robots.model.limits import Limits

@@ -13,11 +13,15 @@ from planner.robots.kinematics.orientation import (
     FunctionOrientation,
     KeyOrientations,
     as_orientation,
+    rotation_matrices,
+)
+from planner.robots.kinematics.so3 import (
     exp_so3,
     log_so3,
     matrix_to_quaternion,
+    pose,
     right_jacobian_apply,
-    rotation_matrices,
+    rotation_rpy,
 )
 
 TIMES = np.array([0.0, 1.0, 2.5, 3.0, 4.2])
@@ -210,3 +214,22 @@ def test_malformed_orientations_are_named():
         FunctionOrientation(3.0)
     with pytest.raises(InputError, match="one rotation"):
         ConstantOrientation(KEY_R)
+
+
+def test_rotation_rpy_is_drakes_roll_pitch_yaw_and_pose_places_it():
+    rng = np.random.default_rng(3)
+    for rpy in rng.uniform(-np.pi, np.pi, (20, 3)):
+        np.testing.assert_array_equal(rotation_rpy(rpy),
+                                      RollPitchYaw(*rpy).ToRotationMatrix().matrix())
+        deg = np.degrees(rpy)
+        np.testing.assert_array_equal(rotation_rpy(deg, degrees=True),
+                                      RotationMatrix(RollPitchYaw(*np.radians(deg))).matrix())
+    # R = Rz(yaw) Ry(pitch) Rx(roll): a quarter turn in yaw maps x onto y.
+    np.testing.assert_allclose(rotation_rpy([0, 0, 90], degrees=True) @ [1, 0, 0],
+                               [0, 1, 0], atol=1e-15)
+    X = pose([0.1, 0.2, 0.3], [180, 0, 0], degrees=True)
+    assert not X.flags.writeable
+    np.testing.assert_array_equal(X[:3, 3], [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(X[3], [0, 0, 0, 1])
+    np.testing.assert_array_equal(X[:3, :3], rotation_rpy([np.pi, 0, 0]))
+

@@ -7,7 +7,7 @@ from _paths import near_singular_line, robot
 
 from planner.errors import InputError
 from planner.robots.kinematics.fk import Kinematics
-from planner.robots.kinematics.orientation import log_so3
+from planner.robots.kinematics.so3 import log_so3
 from planner.robots.mapping import rmr
 
 

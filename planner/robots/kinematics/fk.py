@@ -34,6 +34,7 @@ import numpy as np
 from planner.errors import InputError
 from planner.robots import validate
 from planner.robots.kinematics.dh import DHTable
+from planner.robots.kinematics.so3 import cross
 
 #: Samples per vectorized pass (arrays that stay in cache).
 _CHUNK = 4096
@@ -207,11 +208,6 @@ class Kinematics:
         return R_T, p_T
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the first axis (vectors stored as (3, ...))."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
 
 def _poses(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     N = R.shape[-1]
@@ -228,7 +224,7 @@ def _jacobian(R: np.ndarray, p: np.ndarray, p_T: np.ndarray) -> np.ndarray:
     J = np.empty((6, 6, p_T.shape[-1]))
     for i in range(6):
         J[:3, i] = z[i]
-        J[3:, i] = _cross(z[i], p_T - p[i])
+        J[3:, i] = cross(z[i], p_T - p[i])
     return J
 
 
@@ -243,10 +239,10 @@ def _bias(R: np.ndarray, p: np.ndarray, p_T: np.ndarray, J: np.ndarray,
     lin = np.zeros_like(p_T)
     for i in range(6):
         if i:
-            v_o = v_o + _cross(omega, p[i] - p[i - 1])
-        zdot = _cross(omega, z[i])
+            v_o = v_o + cross(omega, p[i] - p[i - 1])
+        zdot = cross(omega, z[i])
         ang += qd[i] * zdot
-        lin += qd[i] * (_cross(zdot, p_T - p[i]) + _cross(z[i], v_T - v_o))
+        lin += qd[i] * (cross(zdot, p_T - p[i]) + cross(z[i], v_T - v_o))
         omega = omega + qd[i] * z[i]
     return np.concatenate([ang, lin])
 

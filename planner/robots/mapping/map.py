@@ -41,7 +41,8 @@ from planner.errors import InputError, LimitError, SingularityError, Unreachable
 from planner.robots import validate
 from planner.robots.kinematics.fk import Kinematics
 from planner.robots.kinematics.ik import BRANCH_NAMES
-from planner.robots.kinematics.orientation import as_orientation, log_so3
+from planner.robots.kinematics.orientation import as_orientation
+from planner.robots.kinematics.so3 import log_so3
 from planner.robots.mapping.choice import reachable_everywhere
 from planner.robots.mapping.dls import LAMBDA_MAX, OMEGA_MAX
 from planner.robots.mapping.limits import LimitReport, check_limits

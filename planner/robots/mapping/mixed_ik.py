@@ -254,7 +254,7 @@ def mixed_ik(robot, times, X_BT, *, q_start=None, branch="offline",
     cond_all[active] = stepper.condition[active]
     X_q = kin.pose(q)
     pos_err = np.linalg.norm(X_q[:, :3, 3] - X[:, :3, 3], axis=1)
-    from planner.robots.kinematics.orientation import log_so3
+    from planner.robots.kinematics.so3 import log_so3
 
     rot_err = np.linalg.norm(log_so3(X[:, :3, :3] @ np.swapaxes(X_q[:, :3, :3], 1, 2)),
                              axis=1)

@@ -220,7 +220,7 @@ def mixed_minimum_jerk(robot, times, points, orientation, *, alpha: float = 0.0,
              "q_a": sampled_jerk_cost(t, q_a, stride=stride),
              "q": sampled_jerk_cost(t, q, stride=stride),
              "q_c": sampled_jerk_cost(t, q_c, stride=stride)}
-    from planner.robots.kinematics.orientation import log_so3
+    from planner.robots.kinematics.so3 import log_so3
 
     R_c = np.asarray(mapped.X_BT)[:, :3, :3]
     change = np.linalg.norm(log_so3(np.swapaxes(R_c, 1, 2) @ X_q[:, :3, :3]), axis=1)

@@ -498,7 +498,7 @@ def _rotation_error(Rd: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, float]:
     c = 0.5 * (A[0][0] + A[1][1] + A[2][2] - 1.0)
     th = math.atan2(s, c)
     if s < 1e-3 and c < 0:  # near π: the robust vectorized path
-        from planner.robots.kinematics.orientation import log_so3
+        from planner.robots.kinematics.so3 import log_so3
 
         r = log_so3(np.array(A))
         return r, float(np.linalg.norm(r))
