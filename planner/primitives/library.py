@@ -26,7 +26,8 @@ import numpy as np
 
 from planner import files
 from planner.errors import InputError, PlannerError
-from planner.primitives.primitive import KeyOrientations, Primitive, Source, _valid_name
+from planner.primitives.primitive import Primitive, Source, _valid_name
+from planner.robots import KeyOrientations
 
 SCHEMA = "planner.library"
 PRIMITIVE_SCHEMA = "planner.primitive"
@@ -204,7 +205,8 @@ def load_primitive(file, *, expected_name: str | None = None) -> Primitive:
             orientations = KeyOrientations(
                 times=_numbers(orientations["times"], (k,), "orientations.times", file),
                 quaternions=_numbers(orientations["quaternions"], (k, 4),
-                                     "orientations.quaternions", file))
+                                     "orientations.quaternions", file),
+                name="orientations")
         src = data["source"]
         _check_fields(src, _SOURCE_FIELDS, file, "source.")
         source = Source(**src)  # checks each field's type and range

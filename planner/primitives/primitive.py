@@ -18,6 +18,7 @@ import numpy as np
 
 from planner._checks import finite, float_array
 from planner.errors import InputError
+from planner.robots import KeyOrientations
 
 #: Frame names a primitive may declare.
 FRAME_RECORDING = "recording"     # a motion-capture frame, turned z-up
@@ -95,47 +96,6 @@ class Source:
                              valid=f"> start = {self.start:.9g} s")
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
-class KeyOrientations:
-    """Tool orientations at key times of a primitive (interpolated by the show).
-
-    Attributes:
-        times: shape (k,), seconds from the primitive's start, strictly increasing.
-        quaternions: shape (k, 4), unit quaternions (w, x, y, z) of the tool in the
-            primitive's frame.
-    """
-
-    times: np.ndarray
-    quaternions: np.ndarray
-
-    def __post_init__(self):
-        t = float_array(self.times, "orientations.times").copy()
-        q = float_array(self.quaternions, "orientations.quaternions")
-        if t.ndim != 1 or t.size < 1:
-            raise InputError("must be a non-empty 1-D array", name="orientations.times",
-                             value=t.shape)
-        if q.shape != (t.size, 4):
-            raise InputError("must have one (w, x, y, z) row per key time",
-                             name="orientations.quaternions", value=q.shape,
-                             valid=f"shape ({t.size}, 4)")
-        finite(t, "orientations.times")
-        finite(q, "orientations.quaternions")
-        if np.any(np.diff(t) <= 0):
-            i = int(np.argmax(np.diff(t) <= 0)) + 1
-            raise InputError("must increase strictly", name="orientations.times", index=i,
-                             value=t[i])
-        norms = np.linalg.norm(q, axis=1)
-        if np.any(np.abs(norms - 1) > 1e-6):
-            i = int(np.argmax(np.abs(norms - 1)))
-            raise InputError("must be unit quaternions", name="orientations.quaternions",
-                             index=i, value=norms[i], valid="norm 1 ± 1e-6")
-        t.setflags(write=False)
-        q = q / norms[:, None]
-        q.setflags(write=False)
-        object.__setattr__(self, "times", t)
-        object.__setattr__(self, "quaternions", q)
-
-
 def _point(value, name: str) -> np.ndarray:
     arr = float_array(value, name).copy()  # never freeze (or alias) the caller's array
     if arr.shape != (3,):
@@ -162,7 +122,8 @@ class Primitive:
             metres. Default: the entry point.
         contact: ``None``, or shape (n-1,) booleans: segment i is in contact with the work
             surface (pen down). Segments not in contact are lifts or free motion.
-        orientations: optional `KeyOrientations`.
+        orientations: optional `KeyOrientations` (`planner.robots.KeyOrientations`): times
+            in s from the primitive's start, the tool's orientations in the primitive's frame.
         frame: one of `FRAMES`.
         description: free text.
         source: provenance and fit quality (`Source`).

@@ -31,6 +31,7 @@ from planner.robots.model.files import BUILTIN_MODELS
 __all__ = [
     "BRANCH_NAMES",
     "BUILTIN_MODELS",
+    "KeyOrientations",
     "Limits",
     "N_BRANCHES",
     "Robot",
@@ -47,6 +48,7 @@ _LAZY = {
     "choose_online": "mapping.choice",
     "choose_offline": "mapping.choice",
     "map_trajectory": "mapping.map",
+    "KeyOrientations": "kinematics.orientation",
     "Limits": "model.limits",
     "mixed_ik": "mapping.mixed_ik",
     "mixed_minimum_jerk": "mapping.mixed_mj",

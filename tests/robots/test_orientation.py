@@ -233,3 +233,27 @@ def test_rotation_rpy_is_drakes_roll_pitch_yaw_and_pose_places_it():
     np.testing.assert_array_equal(X[3], [0, 0, 0, 1])
     np.testing.assert_array_equal(X[:3, :3], rotation_rpy([np.pi, 0, 0]))
 
+
+
+def test_key_orientations_from_quaternions_keep_them_and_a_single_key_is_constant():
+    q = matrix_to_quaternion(KEY_R) * 1.0000001  # within the unit-norm tolerance
+    keys = KeyOrientations(TIMES, quaternions=q)
+    np.testing.assert_array_equal(keys.quaternions, q / np.linalg.norm(q, axis=1)[:, None])
+    np.testing.assert_allclose(keys.rotations, KEY_R, atol=1e-12)
+    derived = KeyOrientations(TIMES, KEY_R).quaternions  # signs continuous along the keys
+    np.testing.assert_allclose(np.abs(np.einsum("ni,ni->n", derived, keys.quaternions)), 1.0,
+                               atol=1e-12)
+    assert (np.einsum("ni,ni->n", derived[1:], derived[:-1]) >= 0).all()
+    one = KeyOrientations([0.5], quaternions=q[:1])
+    assert one.start_time is None and one.end_time is None
+    s = one.eval([-1.0, 0.5, 7.0])
+    np.testing.assert_allclose(s.R, np.broadcast_to(KEY_R[0], (3, 3, 3)), atol=1e-12)
+    assert not s.angular_velocity.any() and not s.angular_acceleration.any()
+    with pytest.raises(InputError, match="orientations.times") as info:
+        KeyOrientations([0.0, 0.0], quaternions=q[:2], name="orientations")
+    assert "must increase strictly" in str(info.value)
+    with pytest.raises(InputError, match="orientations.quaternions"):
+        KeyOrientations([0.0, 1.0], quaternions=[[1.0, 1.0, 0, 0], [1.0, 0, 0, 0]],
+                        name="orientations")
+    with pytest.raises(InputError, match="one of the two"):
+        KeyOrientations(TIMES, KEY_R, quaternions=q)

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner._checks import finite, increasing, positive
+from planner._checks import finite, float_array, increasing, positive
 from planner.errors import InputError
 from planner.robots.kinematics.so3 import (
     body_rates,
@@ -182,61 +182,99 @@ class ConstantOrientation:
 INTERPOLATIONS = ("slerp", "minimum_jerk", "spline")
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class KeyOrientations:
     """Orientations R_k at key times t_k, interpolated (see the module docstring).
 
+    Build it from rotations, ``KeyOrientations(times, rotations)``, or from unit
+    quaternions, ``KeyOrientations(times, quaternions=q)`` (how a primitive library stores
+    them: `quaternions` then returns exactly the normalized ones given). A single key is a
+    constant orientation (no time interval: it holds at every time).
+
     Attributes:
-        times: key times, (n,), strictly increasing, s (n ≥ 2).
+        times: key times, (n,), strictly increasing, s (n ≥ 1).
         rotations: key orientations (anything `rotation_matrices` accepts), stored (n, 3, 3).
         interpolation: ``"slerp"``, ``"minimum_jerk"`` (default) or ``"spline"``.
+
+    Args (besides the attributes):
+        quaternions: instead of ``rotations``: (n, 4) unit quaternions (w, x, y, z), unit
+            norm within `QUATERNION_NORM_TOL`, stored normalized.
+        name: prefix of the names in error messages (e.g. ``"orientations"`` for
+            ``"orientations.times"``); default none.
     """
 
     times: np.ndarray
     rotations: np.ndarray
-    interpolation: str = "minimum_jerk"
-    _rel: np.ndarray = field(init=False, repr=False)
-    _spline: object = field(init=False, repr=False)
+    interpolation: str
+    _quaternions: np.ndarray | None = field(repr=False)
+    _rel: np.ndarray = field(repr=False)
+    _spline: object = field(repr=False)
 
-    def __post_init__(self):
-        R, _ = rotation_matrices(self.rotations, "rotations")
-        try:
-            t = np.asarray(self.times, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError("not numeric", name="times") from None
-        if t.ndim != 1 or t.size != R.shape[0] or t.size < 2:
-            raise InputError("need one time per key orientation, at least two",
-                             name="times", value=t.shape,
-                             valid=f"shape ({R.shape[0]},), n >= 2")
-        finite(t, "times")
-        increasing(t, "times")
-        if self.interpolation not in INTERPOLATIONS:
-            raise InputError("unknown interpolation", name="interpolation",
-                             value=self.interpolation, valid=", ".join(INTERPOLATIONS))
-        for arr in (t, R):
-            arr.setflags(write=False)
+    def __init__(self, times, rotations=None, interpolation: str = "minimum_jerk", *,
+                 quaternions=None, name: str | None = None):
+        at = f"{name}." if name else ""
+        if (rotations is None) == (quaternions is None):
+            raise InputError("give the key orientations as rotations or as quaternions "
+                             "(one of the two)", name=f"{at}rotations")
+        if quaternions is not None:
+            t, q = _key_quaternions(times, quaternions, at)
+            R = quaternion_to_matrix(q)
+        else:
+            R, _ = rotation_matrices(rotations, f"{at}rotations")
+            q = None
+            try:
+                t = np.array(times, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError("not numeric", name=f"{at}times") from None
+            if t.ndim != 1 or t.size != R.shape[0] or t.size < 1:
+                raise InputError("need one time per key orientation", name=f"{at}times",
+                                 value=t.shape, valid=f"shape ({R.shape[0]},), n >= 1")
+            finite(t, f"{at}times")
+            increasing(t, f"{at}times")
+        if interpolation not in INTERPOLATIONS:
+            raise InputError("unknown interpolation", name=f"{at}interpolation",
+                             value=interpolation, valid=", ".join(INTERPOLATIONS))
+        for arr in (t, R, q):
+            if arr is not None:
+                arr.setflags(write=False)
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "rotations", R)
+        object.__setattr__(self, "interpolation", interpolation)
+        object.__setattr__(self, "_quaternions", q)
         rel = log_so3(np.swapaxes(R[:-1], -1, -2) @ R[1:])
         object.__setattr__(self, "_rel", rel)
         spline = None
-        if self.interpolation == "spline":
+        if interpolation == "spline" and t.size > 1:
             from planner.mj import mjtf
 
             spline = mjtf(t, _unwrapped_rotation_vectors(R))
         object.__setattr__(self, "_spline", spline)
 
     @property
-    def start_time(self) -> float:
-        return float(self.times[0])
+    def quaternions(self) -> np.ndarray:
+        """The keys as unit quaternions (w, x, y, z), (n, 4): the ones given (normalized),
+        else from the rotations with signs chosen continuous (w ≥ 0 at the first)."""
+        if self._quaternions is not None:
+            return self._quaternions
+        return continuous_quaternions(matrix_to_quaternion(self.rotations))
 
     @property
-    def end_time(self) -> float:
-        return float(self.times[-1])
+    def start_time(self) -> float | None:
+        """The first key time, s (None for a single key: it holds at every time)."""
+        return float(self.times[0]) if self.times.size > 1 else None
+
+    @property
+    def end_time(self) -> float | None:
+        """The last key time, s (None for a single key)."""
+        return float(self.times[-1]) if self.times.size > 1 else None
 
     def eval(self, t) -> OrientationSamples:
-        """Samples at times t (s) within [times[0], times[-1]]."""
+        """Samples at times t (s) within [times[0], times[-1]] (any t for a single key)."""
         t = _times(t)
+        if self.times.size == 1:
+            n = t.size
+            return OrientationSamples(np.broadcast_to(self.rotations, (n, 3, 3)).copy(),
+                                      np.zeros((n, 3)), np.zeros((n, 3)))
         tol = 1e-9 * max(1.0, abs(self.end_time))
         bad = (t < self.start_time - tol) | (t > self.end_time + tol)
         if bad.any():
@@ -271,8 +309,32 @@ class KeyOrientations:
         from pydrake.math import RotationMatrix
         from pydrake.trajectories import PiecewiseQuaternionSlerp
 
+        if self.times.size < 2:
+            raise InputError("a slerp needs two key orientations or more", name="times",
+                             value=self.times.size)
         return PiecewiseQuaternionSlerp(self.times.tolist(),
                                         [RotationMatrix(R) for R in self.rotations])
+
+
+def _key_quaternions(times, quaternions, at: str) -> tuple[np.ndarray, np.ndarray]:
+    """Key times (k,) and unit quaternions (k, 4), checked (errors named ``at`` + field)
+    and normalized."""
+    t = float_array(times, f"{at}times").copy()
+    q = float_array(quaternions, f"{at}quaternions")
+    if t.ndim != 1 or t.size < 1:
+        raise InputError("must be a non-empty 1-D array", name=f"{at}times", value=t.shape)
+    if q.shape != (t.size, 4):
+        raise InputError("must have one (w, x, y, z) row per key time",
+                         name=f"{at}quaternions", value=q.shape, valid=f"shape ({t.size}, 4)")
+    finite(t, f"{at}times")
+    finite(q, f"{at}quaternions")
+    increasing(t, f"{at}times")
+    norms = np.linalg.norm(q, axis=1)
+    if np.any(np.abs(norms - 1) > QUATERNION_NORM_TOL):
+        i = int(np.argmax(np.abs(norms - 1)))
+        raise InputError("must be unit quaternions", name=f"{at}quaternions", index=i,
+                         value=norms[i], valid=f"norm 1 ± {QUATERNION_NORM_TOL:g}")
+    return t, q / norms[:, None]
 
 
 def _unwrapped_rotation_vectors(R: np.ndarray) -> np.ndarray:
