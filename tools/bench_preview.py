@@ -39,7 +39,7 @@ def bench_preview(rate: float) -> None:
 
     pen = Pen()
     robot = robots.load(ROBOT).with_tcp(pen.X_FT)
-    cell = dict(tool=pen, sheet=Sheet(X_WS=translation([0.45, 0.0, 0.052])),
+    cell = dict(tool=pen, sheet=Sheet(X_BS=translation([0.45, 0.0, 0.052])),
                 boxes=[CellBox.at("table", (0.6, 0.8, 0.05), (0.45, 0.0, 0.025))])
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "reference.html"
@@ -76,7 +76,7 @@ def bench_collisions(n: int) -> None:
     for label, kwargs in [
         ("arm only", {}),
         ("arm, pen, sheet, table", dict(
-            tool=Pen(), sheet=Sheet(X_WS=translation([0.45, 0.0, 0.052])),
+            tool=Pen(), sheet=Sheet(X_BS=translation([0.45, 0.0, 0.052])),
             boxes=[CellBox.at("table", (0.6, 0.8, 0.05), (0.45, 0.0, 0.025))])),
     ]:
         scene = build_scene(ROBOT, **kwargs)

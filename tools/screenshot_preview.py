@@ -57,7 +57,7 @@ def figure_eight_preview(html: Path) -> None:
     labels = ["transition" if i in (0, len(via) - 1) else "primitive" for i in range(len(via))]
     write_preview_html(html, ROBOT, t, q, path_points=p, via_points=via,
                        via_labels=labels, tool=pen,
-                       sheet=Sheet(X_WS=translation([0.42, 0.0, SHEET_Z])),
+                       sheet=Sheet(X_BS=translation([0.42, 0.0, SHEET_Z])),
                        boxes=[CellBox.at("table", (0.5, 0.7, 0.05), (0.42, 0.0, 0.025))])
 
 

@@ -337,16 +337,16 @@ def scene_parts(show, X_BW, *, collision: bool = False):
         s = show.workspace.sheet
         X_WS = np.eye(4)
         X_WS[:3, 3] = [s.width / 2, s.height / 2, 0.0]
-        sheet = Sheet(X_WS=X_BW @ X_WS, size=(s.width, s.height), thickness=s.thickness)
+        sheet = Sheet(X_BS=X_BW @ X_WS, size=(s.width, s.height), thickness=s.thickness)
     boxes = tuple(CellBox(name=b.name, size=b.size,
-                          X_WC=X_BW @ _pose(b.translation, b.rotation))
+                          X_BC=X_BW @ _pose(b.translation, b.rotation))
                   for b in show.cell.boxes)
     entries = {
         "tool": None if pen is None else {"length": pen.length, "radius": pen.radius},
-        "sheet": None if sheet is None else {"X_WS": sheet.X_WS.tolist(),
+        "sheet": None if sheet is None else {"X_BS": sheet.X_BS.tolist(),
                                              "size": list(sheet.size),
                                              "thickness": sheet.thickness},
-        "boxes": [{"name": b.name, "size": list(b.size), "X_WC": b.X_WC.tolist()}
+        "boxes": [{"name": b.name, "size": list(b.size), "X_BC": b.X_BC.tolist()}
                   for b in boxes],
     }
     return pen, sheet, boxes, entries

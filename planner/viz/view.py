@@ -4,8 +4,8 @@
 ``trajectory.csv`` (the TCP path, drawn as a line) and ``via_points.csv`` (spheres coloured
 by segment kind) when present, then serves the animation live on localhost or writes a
 static HTML. The optional report keys ``tool`` (``{"length": m, "radius": m}``), ``sheet``
-(``{"X_WS": 4×4, "size": [w, h], "thickness": m}``) and ``boxes`` (``[{"name", "size":
-[x, y, z], "X_WC": 4×4}]``), in metres in the robot base frame, add the pen and the cell.
+(``{"X_BS": 4×4, "size": [w, h], "thickness": m}``) and ``boxes`` (``[{"name", "size":
+[x, y, z], "X_BC": 4×4}]``), in metres in the robot base frame, add the pen and the cell.
 """
 
 from __future__ import annotations
@@ -99,11 +99,11 @@ def _cell(report: dict, source: str):
     if report.get("tool") is not None:
         tool = build(Pen, "tool", report["tool"], ("length", "radius"))
     if report.get("sheet") is not None:
-        sheet = build(Sheet, "sheet", report["sheet"], ("X_WS", "size", "thickness"))
+        sheet = build(Sheet, "sheet", report["sheet"], ("X_BS", "size", "thickness"))
     boxes = report.get("boxes") or []
     if not isinstance(boxes, list):
         raise InputError("must be a list", name="boxes", value=boxes, source=source)
-    boxes = tuple(build(CellBox, f"boxes[{i}]", b, ("name", "size", "X_WC"))
+    boxes = tuple(build(CellBox, f"boxes[{i}]", b, ("name", "size", "X_BC"))
                   for i, b in enumerate(boxes))
     return tool, sheet, boxes
 

@@ -148,7 +148,7 @@ def test_a_path_folding_the_arm_collides_at_its_first_colliding_sample():
 
 
 def test_adjacent_and_welded_pairs_are_filtered_and_nothing_else():
-    scene = build_scene(FANUC, tool=Pen(), sheet=Sheet(X_WS=translation([0.45, 0, 0.1])),
+    scene = build_scene(FANUC, tool=Pen(), sheet=Sheet(X_BS=translation([0.45, 0, 0.1])),
                         boxes=[BLOCK])
     pairs = set(candidate_pairs(scene))
     links = [f"link_{i}" for i in range(1, 7)]
@@ -164,7 +164,7 @@ def test_adjacent_and_welded_pairs_are_filtered_and_nothing_else():
 
 def test_contact_is_ignored_only_for_the_declared_pairs():
     # The pen presses 1 mm into the sheet, which lies on the block 0.5 mm above its top.
-    sheet = Sheet(X_WS=translation([0.45, 0.0, BOX_TOP + 0.0025]), thickness=0.002)
+    sheet = Sheet(X_BS=translation([0.45, 0.0, BOX_TOP + 0.0025]), thickness=0.002)
     scene = build_scene(FANUC, tool=Pen(length=0.12), sheet=sheet, boxes=[BLOCK])
     t, q, z = descent(FANUC, scene.X_FT, 0.20, BOX_TOP + 0.0015, duration=0.2)
     plain = check_collisions(scene, t, q)

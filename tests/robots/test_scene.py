@@ -28,7 +28,7 @@ def query(scene, q=(0.0,) * 6):
 
 def test_bodies_and_names():
     scene = build_scene(FANUC, tool=Pen(length=0.1),
-                        sheet=Sheet(X_WS=translation([0.45, 0, 0.1])),
+                        sheet=Sheet(X_BS=translation([0.45, 0, 0.1])),
                         boxes=[CellBox.at("table", (0.6, 0.8, 0.05), (0.45, 0, 0.05))])
     assert scene.robot_name == FANUC
     assert scene.robot_bodies == ("base_link", *(f"link_{i}" for i in range(1, 7)))
@@ -105,10 +105,10 @@ def test_arm_colours(name, colour):
 
 def test_the_sheet_top_face_is_the_writing_plane():
     R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])   # 90° about z
-    X_WS = np.eye(4)
-    X_WS[:3, :3] = R
-    X_WS[:3, 3] = [0.4, 0.1, 0.2]
-    sheet = Sheet(X_WS=X_WS, size=(0.30, 0.20), thickness=0.004)
+    X_BS = np.eye(4)
+    X_BS[:3, :3] = R
+    X_BS[:3, 3] = [0.4, 0.1, 0.2]
+    sheet = Sheet(X_BS=X_BS, size=(0.30, 0.20), thickness=0.004)
     scene = build_scene(ABB, sheet=sheet)
     q_obj, _ = query(scene)
     # 1 cm above the sheet's centre: 1 cm; past the sheet's width (along S x = W y):
@@ -156,7 +156,7 @@ def test_a_pen_tip_ends_in_a_ball_at_the_tcp():
      "clashes"),
     (lambda: build_scene(FANUC, boxes=[CellBox.at("a", (1, 1, 1), (0, 0, -1))] * 2),
      "clashes"),
-    (lambda: build_scene(FANUC, sheet=Sheet(X_WS=translation([0.4, 0, 0])),
+    (lambda: build_scene(FANUC, sheet=Sheet(X_BS=translation([0.4, 0, 0])),
                          boxes=[CellBox.at("sheet", (1, 1, 1), (0, 0, -1))]), "clashes"),
     (lambda: build_scene(FANUC, tool="pen"), "Pen"),
     (lambda: build_scene(FANUC, sheet="A4"), "Sheet"),
@@ -166,10 +166,10 @@ def test_a_pen_tip_ends_in_a_ball_at_the_tcp():
     (lambda: Pen(rgba=(1, 0, 0)), "4 numbers"),
     (lambda: Pen(length=0.1, tip_length=0.1), "shorter than the pen"),
     (lambda: Pen(tip_length=0.01, tip_radius=0), "positive"),
-    (lambda: Sheet(X_WS=np.diag([1, 1, 2, 1])), "rigid"),
-    (lambda: Sheet(X_WS=np.eye(3)), "4×4"),
-    (lambda: Sheet(X_WS=np.eye(4), size=(0.2,)), "width, height"),
-    (lambda: Sheet(X_WS=np.eye(4), thickness=0), "positive"),
+    (lambda: Sheet(X_BS=np.diag([1, 1, 2, 1])), "rigid"),
+    (lambda: Sheet(X_BS=np.eye(3)), "4×4"),
+    (lambda: Sheet(X_BS=np.eye(4), size=(0.2,)), "width, height"),
+    (lambda: Sheet(X_BS=np.eye(4), thickness=0), "positive"),
     (lambda: CellBox.at("", (1, 1, 1), (0, 0, 0)), "non-empty name"),
     (lambda: CellBox.at("b", (1, 0, 1), (0, 0, 0)), "positive"),
     (lambda: CellBox.at("b", (1, 1), (0, 0, 0)), "3 lengths"),

@@ -57,7 +57,7 @@ def test_preview_file_is_self_contained_and_holds_the_scene(tmp_path):
     written = preview.write_preview_html(
         out, FANUC, t, q, path_points=pts, via_points=pts[::50],
         via_labels=["primitive", "transition", "primitive", "transition", "lift"],
-        sheet=Sheet(X_WS=translation([0.45, 0, 0.1])),
+        sheet=Sheet(X_BS=translation([0.45, 0, 0.1])),
         boxes=[CellBox.at("table", (0.6, 0.8, 0.05), (0.45, 0, 0.05))], tool=Pen())
     assert written == out
     html = out.read_text(encoding="utf-8")

@@ -79,8 +79,8 @@ def test_the_cell_in_the_report(tmp_path):
     X[:3, 3] = [0.45, 0.0, 0.05]
     make_build(tmp_path, report_extra={
         "tool": {"length": 0.1, "radius": 0.005},
-        "sheet": {"X_WS": X.tolist(), "size": [0.3, 0.2]},
-        "boxes": [{"name": "table", "size": [0.6, 0.8, 0.05], "X_WC": X.tolist()}]})
+        "sheet": {"X_BS": X.tolist(), "size": [0.3, 0.2]},
+        "boxes": [{"name": "table", "size": [0.6, 0.8, 0.05], "X_BC": X.tolist()}]})
     build = load_build(tmp_path)
     assert build.tool.length == 0.1 and build.sheet.size == (0.3, 0.2)
     assert build.boxes[0].name == "table"

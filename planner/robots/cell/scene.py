@@ -1,9 +1,10 @@
 """The robot cell as a Drake diagram: the arm, its tool, the sheet and cell boxes.
 
 `build_scene` returns a `Scene`: a `MultibodyPlant` wired to a `SceneGraph` (so it can be
-drawn and collision-checked), with the arm's base welded to the world at the identity —
-the world frame W is the robot base frame B — the tool welded to the flange ``tool0``, and
-the sheet and the boxes welded to the world. Frames (monogram notation): F the flange
+drawn and collision-checked), with the arm's base welded to Drake's world at the identity —
+Drake's world frame is the robot base frame B (W names the show's workspace, not used
+here) — the tool welded to the flange ``tool0``, and the sheet and the boxes welded to the
+world; every pose here is in B. Frames (monogram notation): F the flange
 (``tool0``), T the tool centre point, S the sheet (origin at the centre of its writing
 surface, z out of the sheet), C a box's centre. Units: m, rad. No MeshCat here (a viewer is
 added through ``extend``; see `planner.viz.meshcat`).
@@ -102,18 +103,18 @@ class Pen:
 class Sheet:
     """The work surface: a thin box whose top face is the writing plane.
 
-    X_WS is the pose of the sheet frame S in the world (= robot base) frame: origin at the
+    X_BS is the pose of the sheet frame S in the robot base frame B: origin at the
     centre of the writing surface, x along the width, y along the height, z out of the sheet
     (the writing plane's axes). size = (width, height) m, thickness m (the box lies below
     the surface, at −z)."""
 
-    X_WS: np.ndarray
+    X_BS: np.ndarray
     size: tuple[float, float] = (0.297, 0.210)
     thickness: float = 0.002
     rgba: tuple[float, ...] = SHEET_RGBA
 
     def __post_init__(self):
-        object.__setattr__(self, "X_WS", _pose(self.X_WS, "sheet.X_WS"))
+        object.__setattr__(self, "X_BS", _pose(self.X_BS, "sheet.X_BS"))
         size = float_array(self.size, "sheet.size")
         if size.shape != (2,):
             raise InputError("must be (width, height), m", name="sheet.size", value=size)
@@ -126,11 +127,11 @@ class Sheet:
 @dataclass(frozen=True, kw_only=True)
 class CellBox:
     """An obstacle of the cell (a table, a wall, a fixture): a box of the given size (3,)
-    m whose centre frame C is at X_WC in the world (= robot base) frame."""
+    m whose centre frame C is at X_BC in the robot base frame B."""
 
     name: str
     size: tuple[float, float, float]
-    X_WC: np.ndarray
+    X_BC: np.ndarray
     rgba: tuple[float, ...] = BOX_RGBA
 
     def __post_init__(self):
@@ -143,13 +144,13 @@ class CellBox:
                              value=size)
         object.__setattr__(self, "size", tuple(positive(s, f"box {self.name!r}.size", "m")
                                                for s in size))
-        object.__setattr__(self, "X_WC", _pose(self.X_WC, f"box {self.name!r}.X_WC"))
+        object.__setattr__(self, "X_BC", _pose(self.X_BC, f"box {self.name!r}.X_BC"))
         object.__setattr__(self, "rgba", _rgba(self.rgba, f"box {self.name!r}.rgba"))
 
     @classmethod
     def at(cls, name: str, size, center, rgba=BOX_RGBA) -> CellBox:
         """An axis-aligned box of the given size (m) centred at ``center`` (3,), m."""
-        return cls(name=name, size=size, X_WC=translation(center), rgba=rgba)
+        return cls(name=name, size=size, X_BC=translation(center), rgba=rgba)
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -300,11 +301,11 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
         objects = []
         if sheet is not None:
             X_SG = translation([0.0, 0.0, -sheet.thickness / 2])
-            objects.append((SHEET_BODY, sheet.X_WS @ X_SG,
+            objects.append((SHEET_BODY, sheet.X_BS @ X_SG,
                             (*sheet.size, sheet.thickness), sheet.rgba))
-        objects += [(b.name, b.X_WC, b.size, b.rgba) for b in boxes]
+        objects += [(b.name, b.X_BC, b.size, b.rgba) for b in boxes]
         taken = set(link_names) | ({TOOL_BODY} if tool is not None else set()) | {"world"}
-        for name, X_WG, size, rgba in objects:
+        for name, X_BG, size, rgba in objects:
             if name in taken:
                 raise InputError("clashes with another body of the scene", name="boxes",
                                  value=name, valid=f"a name other than {sorted(taken)}")
@@ -312,7 +313,7 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
             body = plant.AddRigidBody(name, cell_instance,
                                       SpatialInertia(1.0, np.zeros(3),
                                                      UnitInertia.SolidBox(*size)))
-            plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform(X_WG))
+            plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform(X_BG))
             shape = Box(*size)
             plant.RegisterVisualGeometry(body, RigidTransform(), shape, f"{name}_visual",
                                          np.array(rgba))
