@@ -73,7 +73,8 @@ class SingularityMeasures:
     omega_ps: np.ndarray
 
 
-def _check_params(omega_max: float, lambda_max: float) -> tuple[float, float]:
+def check_damping(omega_max: float, lambda_max: float) -> tuple[float, float]:
+    """The damping parameters as floats, checked: ω_max finite ≥ 1, λ_max finite ≥ 0."""
     omega_max, lambda_max = float(omega_max), float(lambda_max)
     if not (np.isfinite(omega_max) and omega_max >= 1.0):
         raise InputError("condition-number threshold must be a finite number >= 1",
@@ -100,7 +101,7 @@ def _matrices(J) -> np.ndarray:
 def condition_damping(condition, *, omega_max: float = OMEGA_MAX,
                       lambda_max: float = LAMBDA_MAX) -> np.ndarray:
     """λ² of Eq. C.3 (modified) for condition numbers ω_cond (any shape)."""
-    omega_max, lambda_max = _check_params(omega_max, lambda_max)
+    omega_max, lambda_max = check_damping(omega_max, lambda_max)
     c = np.asarray(condition, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(np.isfinite(c), omega_max / c, 0.0)
@@ -119,7 +120,7 @@ def damped_pinv(J, *, omega_max: float = OMEGA_MAX,
     Returns:
         A `DampedInverse`; ``pinv`` has shape (..., n, m).
     """
-    omega_max, lambda_max = _check_params(omega_max, lambda_max)
+    omega_max, lambda_max = check_damping(omega_max, lambda_max)
     arr = _matrices(J)
     U, s, Vt = np.linalg.svd(arr, full_matrices=False)
     condition = _condition(s)

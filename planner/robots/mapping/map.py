@@ -406,7 +406,7 @@ def _flange_to_last_link(robot, p_FP) -> np.ndarray:
     plant = robot.plant
     last = plant.GetJointByName(robot.joint_names[-1]).child_body()
     X_LF = plant.CalcRelativeTransform(plant.CreateDefaultContext(), last.body_frame(),
-                                       robot._flange)
+                                       robot.flange_frame)
     return X_LF.multiply(p)
 
 

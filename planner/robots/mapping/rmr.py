@@ -66,7 +66,7 @@ from planner._checks import positive, positive_array
 from planner.errors import InputError
 from planner.robots import validate
 from planner.robots.kinematics.fk import Kinematics
-from planner.robots.mapping.dls import LAMBDA_MAX, OMEGA_MAX, _check_params
+from planner.robots.mapping.dls import LAMBDA_MAX, OMEGA_MAX, check_damping
 
 #: Default convergence tolerance of the per-sample corrections: task position error (m)
 #: and task rotation error (rad).
@@ -311,7 +311,7 @@ class Stepper:
     _fk: object = field(init=False, repr=False)
 
     def __post_init__(self):
-        self.omega_max, self.lambda_max = _check_params(self.omega_max, self.lambda_max)
+        self.omega_max, self.lambda_max = check_damping(self.omega_max, self.lambda_max)
         self.tolerance = positive(self.tolerance, "tolerance", "m and rad")
         if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
             raise InputError("must be a positive integer", name="max_iterations",

@@ -174,6 +174,11 @@ class Robot:
 
     # Limits -----------------------------------------------------------------------------
     @property
+    def flange_frame(self):
+        """The plant's flange frame F (Drake `Frame`; the model's ``tool0`` by default)."""
+        return self._flange
+
+    @property
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) per-joint position limits from the model file, rad, shape (6,)."""
         return self.limits.lower.copy(), self.limits.upper.copy()
