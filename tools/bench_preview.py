@@ -34,12 +34,12 @@ def joint_path(duration: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
 
 def bench_preview(rate: float) -> None:
     from planner import robots
+    from planner.robots.cell.scene import CellBox, Pen, Sheet, translation
     from planner.viz.meshcat import write_preview_html
-    from planner.viz.scene import CellBox, Pen, Sheet, translation
 
     pen = Pen()
     robot = robots.load(ROBOT).with_tcp(pen.X_FT)
-    cell = dict(tool=pen, sheet=Sheet(X_WS=translation([0.45, 0.0, 0.052])),
+    cell = dict(tool=pen, sheet=Sheet(X_BS=translation([0.45, 0.0, 0.052])),
                 boxes=[CellBox.at("table", (0.6, 0.8, 0.05), (0.45, 0.0, 0.025))])
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "reference.html"
@@ -66,8 +66,8 @@ def bench_preview(rate: float) -> None:
 
 def bench_collisions(n: int) -> None:
     from planner import robots
-    from planner.robots.collision import check_collisions
-    from planner.viz.scene import CellBox, Pen, Sheet, build_scene, translation
+    from planner.robots.cell.collision import check_collisions
+    from planner.robots.cell.scene import CellBox, Pen, Sheet, build_scene, translation
 
     robot = robots.load(ROBOT)
     lower, upper = robot.joint_limits
@@ -76,7 +76,7 @@ def bench_collisions(n: int) -> None:
     for label, kwargs in [
         ("arm only", {}),
         ("arm, pen, sheet, table", dict(
-            tool=Pen(), sheet=Sheet(X_WS=translation([0.45, 0.0, 0.052])),
+            tool=Pen(), sheet=Sheet(X_BS=translation([0.45, 0.0, 0.052])),
             boxes=[CellBox.at("table", (0.6, 0.8, 0.05), (0.45, 0.0, 0.025))])),
     ]:
         scene = build_scene(ROBOT, **kwargs)

@@ -1,4 +1,4 @@
-"""Collision checking along joint paths (planner.robots.collision) against closed forms:
+"""Collision checking along joint paths (planner.robots.cell.collision) against closed forms:
 the TCP height from the DH model (not SceneGraph) gives the expected contact time and the
 clearance to a box's top face."""
 
@@ -9,8 +9,8 @@ import pytest
 
 from planner import robots
 from planner.errors import CollisionError, InputError, KinematicsError
-from planner.robots.collision import candidate_pairs, check_collisions
-from planner.viz.scene import CellBox, Pen, Sheet, build_scene, translation
+from planner.robots.cell.collision import candidate_pairs, check_collisions
+from planner.robots.cell.scene import CellBox, Pen, Sheet, build_scene, translation
 
 FANUC, ABB = "fanuc_lrmate200ic", "abb_irb120"
 BOX_TOP = 0.10  # m, top face of the block under the arm
@@ -148,7 +148,7 @@ def test_a_path_folding_the_arm_collides_at_its_first_colliding_sample():
 
 
 def test_adjacent_and_welded_pairs_are_filtered_and_nothing_else():
-    scene = build_scene(FANUC, tool=Pen(), sheet=Sheet(X_WS=translation([0.45, 0, 0.1])),
+    scene = build_scene(FANUC, tool=Pen(), sheet=Sheet(X_BS=translation([0.45, 0, 0.1])),
                         boxes=[BLOCK])
     pairs = set(candidate_pairs(scene))
     links = [f"link_{i}" for i in range(1, 7)]
@@ -164,7 +164,7 @@ def test_adjacent_and_welded_pairs_are_filtered_and_nothing_else():
 
 def test_contact_is_ignored_only_for_the_declared_pairs():
     # The pen presses 1 mm into the sheet, which lies on the block 0.5 mm above its top.
-    sheet = Sheet(X_WS=translation([0.45, 0.0, BOX_TOP + 0.0025]), thickness=0.002)
+    sheet = Sheet(X_BS=translation([0.45, 0.0, BOX_TOP + 0.0025]), thickness=0.002)
     scene = build_scene(FANUC, tool=Pen(length=0.12), sheet=sheet, boxes=[BLOCK])
     t, q, z = descent(FANUC, scene.X_FT, 0.20, BOX_TOP + 0.0015, duration=0.2)
     plain = check_collisions(scene, t, q)
@@ -242,8 +242,8 @@ def test_collision_checking_does_not_load_the_viewer():
     import sys
 
     code = ("import sys, numpy as np; "
-            "from planner.robots.collision import check_collisions; "
-            "from planner.viz.scene import build_scene; "
+            "from planner.robots.cell.collision import check_collisions; "
+            "from planner.robots.cell.scene import build_scene; "
             "check_collisions(build_scene('abb_irb120'), [0.0], np.zeros((1, 6))); "
             "print(sorted(m for m in sys.modules if 'meshcat' in m.lower()))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

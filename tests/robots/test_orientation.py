@@ -8,16 +8,20 @@ from pydrake.common.eigen_geometry import AngleAxis, Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from planner.errors import InputError
-from planner.robots.orientation import (
+from planner.robots.kinematics.orientation import (
     ConstantOrientation,
     FunctionOrientation,
     KeyOrientations,
     as_orientation,
+    rotation_matrices,
+)
+from planner.robots.kinematics.so3 import (
     exp_so3,
     log_so3,
     matrix_to_quaternion,
+    pose,
     right_jacobian_apply,
-    rotation_matrices,
+    rotation_rpy,
 )
 
 TIMES = np.array([0.0, 1.0, 2.5, 3.0, 4.2])
@@ -210,3 +214,46 @@ def test_malformed_orientations_are_named():
         FunctionOrientation(3.0)
     with pytest.raises(InputError, match="one rotation"):
         ConstantOrientation(KEY_R)
+
+
+def test_rotation_rpy_is_drakes_roll_pitch_yaw_and_pose_places_it():
+    rng = np.random.default_rng(3)
+    for rpy in rng.uniform(-np.pi, np.pi, (20, 3)):
+        np.testing.assert_array_equal(rotation_rpy(rpy),
+                                      RollPitchYaw(*rpy).ToRotationMatrix().matrix())
+        deg = np.degrees(rpy)
+        np.testing.assert_array_equal(rotation_rpy(deg, degrees=True),
+                                      RotationMatrix(RollPitchYaw(*np.radians(deg))).matrix())
+    # R = Rz(yaw) Ry(pitch) Rx(roll): a quarter turn in yaw maps x onto y.
+    np.testing.assert_allclose(rotation_rpy([0, 0, 90], degrees=True) @ [1, 0, 0],
+                               [0, 1, 0], atol=1e-15)
+    X = pose([0.1, 0.2, 0.3], [180, 0, 0], degrees=True)
+    assert not X.flags.writeable
+    np.testing.assert_array_equal(X[:3, 3], [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(X[3], [0, 0, 0, 1])
+    np.testing.assert_array_equal(X[:3, :3], rotation_rpy([np.pi, 0, 0]))
+
+
+
+def test_key_orientations_from_quaternions_keep_them_and_a_single_key_is_constant():
+    q = matrix_to_quaternion(KEY_R) * 1.0000001  # within the unit-norm tolerance
+    keys = KeyOrientations(TIMES, quaternions=q)
+    np.testing.assert_array_equal(keys.quaternions, q / np.linalg.norm(q, axis=1)[:, None])
+    np.testing.assert_allclose(keys.rotations, KEY_R, atol=1e-12)
+    derived = KeyOrientations(TIMES, KEY_R).quaternions  # signs continuous along the keys
+    np.testing.assert_allclose(np.abs(np.einsum("ni,ni->n", derived, keys.quaternions)), 1.0,
+                               atol=1e-12)
+    assert (np.einsum("ni,ni->n", derived[1:], derived[:-1]) >= 0).all()
+    one = KeyOrientations([0.5], quaternions=q[:1])
+    assert one.start_time is None and one.end_time is None
+    s = one.eval([-1.0, 0.5, 7.0])
+    np.testing.assert_allclose(s.R, np.broadcast_to(KEY_R[0], (3, 3, 3)), atol=1e-12)
+    assert not s.angular_velocity.any() and not s.angular_acceleration.any()
+    with pytest.raises(InputError, match="orientations.times") as info:
+        KeyOrientations([0.0, 0.0], quaternions=q[:2], name="orientations")
+    assert "must increase strictly" in str(info.value)
+    with pytest.raises(InputError, match="orientations.quaternions"):
+        KeyOrientations([0.0, 1.0], quaternions=[[1.0, 1.0, 0, 0], [1.0, 0, 0, 0]],
+                        name="orientations")
+    with pytest.raises(InputError, match="one of the two"):
+        KeyOrientations(TIMES, KEY_R, quaternions=q)
