@@ -6,13 +6,23 @@ appear only here.
     >>> from planner.export import export_plan
     >>> export_plan(joint_trajectory, "build/", name="HEY")     # gate, decimate, write
 
-Modules: `conventions` (controller joints), `instructions` (decimation, ms timing),
-`tp`, `rapid`, `files` (XML, CSV), `gate` (limit gate, slow-down fit), `writer`,
-`readback` (parsers for round trips), `pipeline` (`export_plan`).
+Modules: `controllers` (one `Controller` per kind: program format, name rule, zones,
+default formats, file limits), `conventions` (controller joints), `instructions`
+(decimation, ms timing), `tp`, `rapid`, `files` (XML, CSV), `gate` (limit gate, slow-down
+fit), `writer`, `readback` (parsers for round trips), `pipeline` (`export_plan`, the one
+export path: the API's and ``planner build``'s).
 """
 
+from planner.export.controllers import (
+    CONTROLLERS,
+    Controller,
+    controller,
+    controller_for,
+    default_formats,
+    program_name,
+)
 from planner.export.conventions import from_controller, to_controller
-from planner.export.files import format_joints_csv, format_xml
+from planner.export.files import format_joints_csv, format_xml, subsample
 from planner.export.gate import SlowDown, check_exportable, fit_limits, violation_lines
 from planner.export.instructions import InstructionList, instructions, straight_deviation
 from planner.export.pipeline import Export, export_plan
@@ -21,10 +31,15 @@ from planner.export.tp import format_tp
 from planner.export.writer import write_outputs
 
 __all__ = [
+    "CONTROLLERS",
+    "Controller",
     "Export",
     "InstructionList",
     "SlowDown",
     "check_exportable",
+    "controller",
+    "controller_for",
+    "default_formats",
     "export_plan",
     "fit_limits",
     "format_joints_csv",
@@ -33,7 +48,9 @@ __all__ = [
     "format_xml",
     "from_controller",
     "instructions",
+    "program_name",
     "straight_deviation",
+    "subsample",
     "to_controller",
     "violation_lines",
     "write_outputs",

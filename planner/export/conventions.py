@@ -1,6 +1,9 @@
 """Joint conventions of the controllers: the one place where model joints (rad, the DH q of
 `robots/README.md`) become controller joints (deg) and back.
 
+Which convention a robot's controller uses is the robot's ``j3_from_horizontal`` in
+`planner.robots.registry`; the controllers themselves are `planner.export.controllers`.
+
 * FANUC R-30iA (LR Mate 200iC): J1, J2, J4–J6 are the model's q in degrees; J3 is measured
   from the horizontal (the J2/J3 interaction), so **J3 = q3 − q2**. Checked by forward
   kinematics (tests/export/test_conventions.py): with J3 held, the forearm's elevation does
@@ -18,50 +21,23 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from planner.errors import InputError
+from planner.export.controllers import controller
+from planner.robots import registry
 
 
-@dataclass(frozen=True)
-class Controller:
-    """A controller's identity and joint convention.
-
-    Attributes:
-        robot_name: the planner's model name.
-        name: the controller (``"R-30iA"``, ``"IRC5"``).
-        kind: ``"fanuc"`` or ``"abb"`` (which formatter applies).
-        j3_from_horizontal: J3 = q3 − q2 on the controller (FANUC).
-    """
-
-    robot_name: str
-    name: str
-    kind: str
-    j3_from_horizontal: bool
-
-
-CONTROLLERS = {
-    "fanuc_lrmate200ic": Controller("fanuc_lrmate200ic", "R-30iA", "fanuc", True),
-    "abb_irb120": Controller("abb_irb120", "IRC5", "abb", False),
-}
-
-
-def controller(robot_name: str) -> Controller:
-    """The `Controller` of a built-in robot, or an `InputError`."""
-    try:
-        return CONTROLLERS[robot_name]
-    except (KeyError, TypeError):
-        raise InputError("no controller convention for this robot", name="robot_name",
-                         value=robot_name, valid=", ".join(sorted(CONTROLLERS))) from None
+def _j3_from_horizontal(robot_name: str) -> bool:
+    """The registry's J2/J3 convention of a robot with a controller (else `InputError`)."""
+    controller(robot_name)
+    return registry.get(robot_name).j3_from_horizontal
 
 
 def to_controller(robot_name: str, q) -> np.ndarray:
     """Model joints q (…, 6) rad → controller joints (…, 6) deg."""
     q = np.asarray(q, dtype=float)
     out = np.degrees(q)
-    if controller(robot_name).j3_from_horizontal:
+    if _j3_from_horizontal(robot_name):
         out[..., 2] = np.degrees(q[..., 2] - q[..., 1])
     return out
 
@@ -70,6 +46,6 @@ def from_controller(robot_name: str, joints_deg) -> np.ndarray:
     """Controller joints (…, 6) deg → model joints (…, 6) rad (inverse of `to_controller`)."""
     j = np.asarray(joints_deg, dtype=float)
     out = np.radians(j)
-    if controller(robot_name).j3_from_horizontal:
+    if _j3_from_horizontal(robot_name):
         out[..., 2] = np.radians(j[..., 2] + j[..., 1])
     return out

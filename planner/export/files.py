@@ -36,21 +36,29 @@ def _samples(times, q):
                          name="q")
     _checks.finite(t, "times")
     _checks.finite(q, "q")
-    if (np.diff(t) <= 0).any():
-        raise InputError("times must increase strictly", name="times",
-                         index=int(np.argmax(np.diff(t) <= 0)) + 1)
+    _checks.increasing(t, "times")
     return t, q
+
+
+def subsample(times: np.ndarray, step: float) -> np.ndarray:
+    """Indices of the samples on the grid ``step`` (s) from times[0], plus the last one
+    (the samples are taken evenly spaced: every round(step / Δt)-th)."""
+    dt = times[1] - times[0] if times.size > 1 else step
+    k = max(1, int(round(step / dt)))
+    idx = np.arange(0, times.size, k)
+    if idx[-1] != times.size - 1:
+        idx = np.r_[idx, times.size - 1]
+    return idx
 
 
 def format_xml(times, q) -> bytes:
     """The XML trajectory file of Fig. 7.10 (times (N,) s, q (N, 6) rad → degrees).
 
     The point lines are formatted in one pass (60,001 points in about 0.2 s, 8× faster than
-    building lxml elements), then the whole file is parsed by lxml to check it is
-    well-formed; the bytes are those lxml writes for the same tree (2-space indentation).
+    building lxml elements): fixed element names and numbers only, so the file is
+    well-formed by construction (tests/export/test_files.py parses it); the bytes are those
+    lxml writes for the same tree (2-space indentation).
     """
-    from lxml import etree
-
     t, q = _samples(times, q)
     rel = t - t[0]
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
@@ -61,12 +69,7 @@ def format_xml(times, q) -> bytes:
              f'  <data dt="{dt:.6f}" tf="{rel[-1]:.6f}"/>']
     lines += [row % tuple(r) for r in data.tolist()]
     lines.append("</trajectory>\n")
-    out = "\n".join(lines).encode("utf-8")
-    try:
-        etree.fromstring(out)
-    except etree.XMLSyntaxError as exc:  # pragma: no cover - numbers and fixed names only
-        raise InputError(f"malformed XML: {exc}", name="xml") from None
-    return out
+    return "\n".join(lines).encode("utf-8")
 
 
 def format_joints_csv(times, q, *, robot_name: str | None = None) -> str:

@@ -26,22 +26,18 @@ import numpy as np
 
 from planner import _checks
 from planner.errors import InputError
-from planner.export.conventions import controller, to_controller
+from planner.export.controllers import CONTROLLERS, RAPID_ZONES, controller
+from planner.export.conventions import to_controller
 
 #: Default least time between kept points, s (§7.3.3).
 MIN_STEP = 0.01
 
-#: Zones RAPID predefines (zonedata, mm); others must be declared by the module.
-RAPID_ZONES = ("fine", "z0", "z1", "z5", "z10", "z15", "z20", "z30", "z40", "z50", "z60",
-               "z80", "z100", "z150", "z200")
-
 #: Default zone of the timed moves: CNT100 on FANUC (timing kept best, Fig. 6.5), z50 on
-#: ABB (the seed's MoveAbsJ of Fig. 7.14).
-DEFAULT_ZONE = {"fanuc": "CNT100", "abb": "z50"}
-FINE = {"fanuc": "FINE", "abb": "fine"}
+#: ABB (the seed's MoveAbsJ of Fig. 7.14) (`Controller.default_zone`).
+DEFAULT_ZONE = {kind: c.default_zone for kind, c in CONTROLLERS.items()}
+FINE = {kind: c.fine for kind, c in CONTROLLERS.items()}
 
 _CNT = re.compile(r"CNT(\d{1,3})")
-_RAPID_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,11 +136,7 @@ def instructions(times, q, *, robot_name: str, min_step: float = MIN_STEP,
                          name="q", value=q.shape)
     _checks.finite(t, "times")
     _checks.finite(q, "q")
-    steps = np.diff(t)
-    if (steps <= 0).any():
-        i = int(np.argmax(steps <= 0)) + 1
-        raise InputError("times must increase strictly", name="times", index=i,
-                         value=float(t[i]))
+    _checks.increasing(t, "times")
     min_step = _positive(min_step, "min_step", 1e-3)
     if t[-1] - t[0] < min_step:
         raise InputError("the plan is shorter than min_step", name="times",
@@ -292,7 +284,7 @@ def _custom_zones(kind, custom):
                          value=dict(custom))
     out = []
     for name, radius in sorted(dict(custom).items()):
-        if not isinstance(name, str) or not _RAPID_IDENT.fullmatch(name) or name in RAPID_ZONES:
+        if not isinstance(name, str) or not CONTROLLERS["abb"].is_name(name) or name in RAPID_ZONES:
             raise InputError("not a new RAPID identifier (letter, then letters, digits or _, "
                              "≤ 32 characters, not a predefined zone)", name="custom_zones",
                              value=name)

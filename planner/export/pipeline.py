@@ -1,35 +1,68 @@
-"""The export pipeline: gate → instruction list → formatters → one writer."""
+"""The export pipeline: gate → instruction list → formatters → one writer.
+
+`export_plan` is the one export path: the Python API and ``planner build``'s export stage
+both call it.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-from planner.export.files import format_joints_csv, format_xml
+from planner.errors import InputError
+from planner.export.controllers import (
+    DATA_FORMATS,
+    PROGRAM_FORMATS,
+    controller_for,
+    default_formats,
+    format_problems,
+)
+from planner.export.files import format_joints_csv, format_xml, subsample
 from planner.export.gate import check_exportable
 from planner.export.instructions import MIN_STEP, instructions
 from planner.export.rapid import format_rapid
-from planner.export.tp import format_tp, validate_name
+from planner.export.tp import format_tp
 from planner.export.writer import write_outputs
+
+#: program format → its formatter ``(instr, name, *, timestamp, **options)``.
+FORMATTERS: Mapping[str, Callable] = {"tp": format_tp, "rapid": format_rapid}
+#: Every format `export_plan` knows.
+FORMATS = (*PROGRAM_FORMATS, *DATA_FORMATS)
 
 
 @dataclass(frozen=True, eq=False)
 class Export:
-    """What `export_plan` produced: the instruction list, {file name: str | bytes}, and
-    the paths written (empty when no folder was given)."""
+    """What `export_plan` produced.
+
+    Attributes:
+        instructions: the `InstructionList` (``None`` for a robot without a controller).
+        files: {file name: str | bytes}.
+        written: the paths written (empty when no folder was given).
+        controller: the `planner.export.controllers.Controller`, or ``None``.
+        zone: the termination of the timed moves (``None``: the controller's default).
+        program_files: the program's file names (empty when no program was written).
+    """
 
     instructions: object
     files: dict
     written: tuple
+    controller: object = None
+    zone: str | None = None
+    program_files: tuple = ()
 
     def summary(self) -> str:
-        return (f"{self.instructions.summary()}\n"
-                f"files: {', '.join(sorted(self.files))}")
+        head = "" if self.instructions is None else f"{self.instructions.summary()}\n"
+        return f"{head}files: {', '.join(sorted(self.files))}"
 
 
 def export_plan(joint_trajectory, folder=None, *, name: str, force: bool = False,
                 timestamp=None, min_step: float = MIN_STEP, zone: str | None = None,
                 method: str = "uniform", tolerance: float | None = None,
-                custom_zones=None, program_options=None) -> Export:
+                custom_zones=None, program_options=None,
+                formats: Sequence[str] | None = None, joints_step: float | None = None,
+                cnt: int | None = None, zone_radius: float | None = None,
+                limits_notes: Sequence[str] = (), keys: Mapping[str, str] | None = None,
+                source: str | None = None) -> Export:
     """Export a mapped plan: refuse it past a limit or with a NaN, decimate it, format the
     controller program (FANUC: ``NAME.ls``; ABB: ``name.mod``, possibly split), the XML of
     Fig. 7.10 (``trajectory.xml``), ``joints.csv`` and ``limits.txt``, and write them all
@@ -38,32 +71,70 @@ def export_plan(joint_trajectory, folder=None, *, name: str, force: bool = False
     Args:
         joint_trajectory: a `planner.robots.mapping.JointTrajectory`.
         folder: output folder, or None to only return the files.
-        name: program (FANUC, ≤ 8 uppercase characters) or module (ABB) name.
+        name: program (FANUC, ≤ 8 uppercase characters) or module (ABB) name; checked by
+            the controller's rule when a program is written.
         timestamp: date of the programs when ``SOURCE_DATE_EPOCH`` is not set (e.g. the
             show file's mtime).
         min_step, zone, method, tolerance, custom_zones: see `instructions`.
         program_options: extra keyword arguments of `format_tp` / `format_rapid`.
+        formats: what to write among ``"tp"``/``"rapid"`` (the controller's program),
+            ``"xml"`` and ``"joints"``; default: the robot's
+            (`planner.export.controllers.default_formats`). ``limits.txt`` is always
+            written.
+        joints_step: ``joints.csv`` holds the samples every ``joints_step`` s (and the
+            last one) instead of every sample.
+        cnt: FANUC termination CNT of the timed moves (instead of ``zone``).
+        zone_radius: ABB zone radius, mm (instead of ``zone``: a predefined ``zN`` or a
+            zone the module declares).
+        limits_notes: lines appended to ``limits.txt``.
+        keys, source: for messages: the option names as the caller knows them (e.g.
+            ``{"formats": "outputs.formats", "name": "outputs.program"}``) and where
+            they were given (``file:line``).
 
     Raises:
         LimitError: a checked limit is exceeded (one line per violation); nothing written.
-        InputError: a NaN, bad options, or existing outputs without ``force``.
+        InputError: a NaN, bad options, a program of another controller, a bad program
+            name, or existing outputs without ``force``.
     """
     jt = joint_trajectory
+    keys = dict(keys or {})
+    ctl = controller_for(jt.robot_name)
+    chosen = tuple(default_formats(jt.robot_name) if formats is None else formats)
+    for f in chosen:
+        if f not in FORMATS:
+            raise InputError("unknown format", name=keys.get("formats", "formats"),
+                             value=f, valid=", ".join(FORMATS), source=source)
+    for _, message, value, valid in format_problems(jt.robot_name, chosen)[:1]:
+        raise InputError(message, name=keys.get("formats", "formats"), value=value,
+                         valid=valid, source=source)
     check_exportable(jt)
-    instr = instructions(jt.times, jt.q, robot_name=jt.robot_name, min_step=min_step,
-                         zone=zone, method=method, tolerance=tolerance,
-                         custom_zones=custom_zones)
-    options = dict(program_options or {})
-    if instr.kind == "fanuc":
-        validate_name(name)
-        program = format_tp(instr, name, timestamp=timestamp, **options)
-        suffix = ".ls"
-    else:
-        program = format_rapid(instr, name, timestamp=timestamp, **options)
-        suffix = ".mod"
-    files = dict(program) if isinstance(program, dict) else {f"{name}{suffix}": program}
-    files["trajectory.xml"] = format_xml(jt.times, jt.q)
-    files["joints.csv"] = format_joints_csv(jt.times, jt.q, robot_name=jt.robot_name)
-    files["limits.txt"] = jt.report.summary() + "\n" + instr.summary() + "\n"
+    instr = None
+    if ctl is not None:
+        if cnt is not None or zone_radius is not None:
+            zone, zones = ctl.zone(cnt=cnt, radius=zone_radius)
+            custom_zones = {**(custom_zones or {}), **(zones or {})} or None
+        instr = instructions(jt.times, jt.q, robot_name=jt.robot_name, min_step=min_step,
+                             zone=zone, method=method, tolerance=tolerance,
+                             custom_zones=custom_zones)
+    files = {}
+    program_files = ()
+    if ctl is not None and ctl.program_format in chosen:
+        ctl.check_name(name, keys.get("name", "name"))
+        program = FORMATTERS[ctl.program_format](instr, name, timestamp=timestamp,
+                                                 **dict(program_options or {}))
+        files = dict(program) if isinstance(program, dict) else \
+            {f"{name}{ctl.suffix}": program}
+        program_files = tuple(files)
+    if "xml" in chosen:
+        files["trajectory.xml"] = format_xml(jt.times, jt.q)
+    if "joints" in chosen:
+        idx = slice(None) if joints_step is None else subsample(jt.times, joints_step)
+        files["joints.csv"] = format_joints_csv(jt.times[idx], jt.q[idx],
+                                                robot_name=jt.robot_name)
+    limits = jt.report.summary() + "\n"
+    if instr is not None:
+        limits += instr.summary() + "\n"
+    files["limits.txt"] = limits + "".join(f"{line}\n" for line in limits_notes)
     written = () if folder is None else tuple(write_outputs(folder, files, force=force))
-    return Export(instructions=instr, files=files, written=written)
+    return Export(instructions=instr, files=files, written=written, controller=ctl,
+                  zone=zone, program_files=program_files)

@@ -26,20 +26,19 @@ NAME_2, … (procedures ``NAME_run1``, …) called in turn from ``main`` in modu
 
 from __future__ import annotations
 
-import re
-
 from planner.errors import InputError
 from planner.export._stamp import build_time
-from planner.export.instructions import RAPID_ZONES
+from planner.export.controllers import ABB_IRC5, RAPID_ZONES
 
-#: RAPID identifiers: a letter, then letters, digits or _, ≤ 32 characters.
-IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
+#: RAPID identifiers: a letter, then letters, digits or _, ≤ 32 characters (the IRC5's
+#: program-name rule, `planner.export.controllers.ABB_IRC5`).
+IDENT = ABB_IRC5.name_pattern
 
 #: Longest RAPID string literal, characters.
 MAX_STRING = 80
 
 #: Moves per module before splitting.
-MOVES_PER_MODULE = 5000
+MOVES_PER_MODULE = ABB_IRC5.moves_per_file
 
 #: Predefined speeddata names (mm/s).
 SPEEDS = ("v5", "v10", "v20", "v30", "v40", "v50", "v60", "v80", "v100", "v150", "v200",

@@ -30,27 +30,22 @@ seed's R-30iA (Fig. 6.5; CNT80 doubled the duration, Fig. 6.4). A plan longer th
 
 from __future__ import annotations
 
-import re
-
 from planner.errors import InputError
 from planner.export._stamp import build_time
+from planner.export.controllers import FANUC_R30IA
 
-#: FANUC program names: ≤ 8 characters, uppercase letter first, then A–Z, 0–9, _.
-NAME = re.compile(r"[A-Z][A-Z0-9_]{0,7}")
+#: FANUC program names: ≤ 8 characters, uppercase letter first, then A–Z, 0–9, _
+#: (`planner.export.controllers.FANUC_R30IA`'s rule).
+NAME = FANUC_R30IA.name_pattern
 
 #: Longest duration of one timed move, ms (the TP ``msec`` speed range).
 MAX_MSEC = 32000
 
 #: Moves per TP program before splitting into pages.
-MOVES_PER_PAGE = 1000
+MOVES_PER_PAGE = FANUC_R30IA.moves_per_file
 
-
-def validate_name(name, what: str = "name") -> str:
-    """A valid FANUC program name, or an `InputError`."""
-    if not isinstance(name, str) or not NAME.fullmatch(name):
-        raise InputError("not a FANUC program name", name=what, value=name,
-                         valid="1–8 characters: an uppercase letter, then A–Z, 0–9 or _")
-    return name
+#: A valid FANUC program name, or an `InputError` (the controller's `check_name`).
+validate_name = FANUC_R30IA.check_name
 
 
 def format_tp(instr, name: str, *, approach_speed: int = 10, comment: str = "planner",

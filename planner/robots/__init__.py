@@ -54,10 +54,17 @@ def load(name):
     Raises:
         InputError: unknown name, unreadable file, or a model that is not a 6-axis arm.
     """
-    from planner.robots import _model_file
+    import dataclasses
+
+    from planner.robots import _model_file, registry
     from planner.robots.robot import Robot
 
-    return Robot.from_file(_model_file.resolve(name))
+    robot = Robot.from_file(_model_file.resolve(name))
+    entry = registry.find(name)
+    # A registered name names the robot (several names may share a model file).
+    if entry is not None and robot.name != entry.name:
+        robot = dataclasses.replace(robot, name=entry.name)
+    return robot
 
 
 def __getattr__(name):

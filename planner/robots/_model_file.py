@@ -20,15 +20,13 @@ from pathlib import Path
 from lxml import etree
 
 from planner.errors import InputError
+from planner.robots import registry
 from planner.robots.dh import DHTable
 
 NAMESPACE = "urn:planner:robots"
 
-#: The models shipped with the planner: name → file in the package planner.robots.models.
-BUILTIN_MODELS = {
-    "fanuc_lrmate200ic": "fanuc_lrmate200ic.urdf",
-    "abb_irb120": "abb_irb120.urdf",
-}
+#: The named robots: name → model file (a live view of `planner.robots.registry`).
+BUILTIN_MODELS = registry.MODEL_FILES
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -58,7 +56,8 @@ def resolve(name_or_path) -> Path:
     """The model file for a built-in robot name or a path to a URDF/SDF file."""
     key = str(name_or_path)
     if key in BUILTIN_MODELS:
-        return _builtin_path(BUILTIN_MODELS[key])
+        file = Path(BUILTIN_MODELS[key])
+        return file if file.is_absolute() else _builtin_path(BUILTIN_MODELS[key])
     path = Path(key).expanduser()
     if path.suffix.lower() in (".urdf", ".sdf") and path.is_file():
         return path.resolve()

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError
+from planner.robots import registry
 from planner.show.schema import Show
 
 TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "jx", "jy",
@@ -408,7 +409,7 @@ def _check_out(out: Path, show: Show, force: bool) -> None:
     target = out.resolve()
     inputs = [Path(show.file).resolve()] if show.file else []
     inputs += [Path(p) for p in show.libraries.values()]
-    if show.robot not in ("fanuc_lrmate200ic", "abb_irb120"):
+    if registry.find(show.robot) is None:
         inputs.append(Path(show.robot))
     for path in inputs:
         if path == target or target in path.parents or path in target.parents:

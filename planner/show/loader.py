@@ -25,6 +25,7 @@ from typing import Any
 import yaml
 
 from planner.errors import InputError
+from planner.robots import registry
 from planner.show import schema
 from planner.show.schema import Show, Spec
 
@@ -422,13 +423,14 @@ class _Context:
             lines=types.MappingProxyType(dict(self.lines)))
 
     def resolve_robot(self, robot: str) -> str:
-        if robot in schema.ROBOTS:
+        known = registry.names()
+        if robot in known:
             return robot
-        valid = f"one of {', '.join(schema.ROBOTS)} or the path of a .urdf/.sdf file"
+        valid = f"one of {', '.join(known)} or the path of a .urdf/.sdf file"
         path = (self.folder / robot)
         if path.suffix.lower() not in (".urdf", ".sdf"):
             # Case-blind ('ABB_IRB120' is a near miss too); names are case-sensitive.
-            lower = {r.lower(): r for r in schema.ROBOTS}
+            lower = {r.lower(): r for r in known}
             near = difflib.get_close_matches(robot.lower(), list(lower), n=1, cutoff=0.6)
             hint = f" (did you mean '{lower[near[0]]}'?)" if near else ""
             self.error(f"unknown robot{hint}", key="robot", value=robot, valid=valid)
@@ -598,22 +600,16 @@ class _Context:
     def check_program(self, robot: str, outputs) -> None:
         """What the export stage would refuse after the solve, said by the check: a
         program format of another controller, a program name the controller rejects."""
-        from planner.export.conventions import CONTROLLERS
-        from planner.export.tp import NAME as FANUC_NAME
+        from planner.export.controllers import controller_for, format_problems
 
-        entry = CONTROLLERS.get(robot)
-        kind = None if entry is None else entry.kind
-        program_format = {"fanuc": "tp", "abb": "rapid"}.get(kind)
-        for k, f in enumerate(outputs.formats or ()):
-            if f in ("tp", "rapid") and f != program_format:
-                self.error(f"'{f}' is not a program for the {robot} controller",
-                           key=f"outputs.formats[{k}]", value=f,
-                           valid=", ".join(repr(x) for x in (program_format, "xml", "joints")
-                                           if x))
-        if kind == "fanuc" and outputs.program and not FANUC_NAME.fullmatch(outputs.program):
-            self.error("not a FANUC program name", key="outputs.program",
-                       value=outputs.program,
-                       valid="1–8 characters: an uppercase letter, then A–Z, 0–9 or _")
+        for k, message, value, valid in format_problems(robot, outputs.formats):
+            self.error(message, key=f"outputs.formats[{k}]", value=value, valid=valid)
+        found = controller_for(robot)
+        problem = None if found is None or not outputs.program else \
+            found.name_problem(outputs.program)
+        if problem is not None:
+            self.error(problem, key="outputs.program", value=outputs.program,
+                       valid=found.name_rule)
 
 
 def schema_fields(cls) -> dict[str, tuple[Any, Spec, bool]]:

@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-#: Built-in robot names (the model files shipped with the planner).
-ROBOTS = ("fanuc_lrmate200ic", "abb_irb120")
+from planner.robots import registry
+
 METHODS = ("assembly", "approximated", "optimized", "mjto")
 IK_MODES = ("analytic", "mixed", "rmr")
 BRANCH_RULES = ("offline", "online")
@@ -399,7 +399,7 @@ class Outputs:
 class Show:
     """A show file: which robot, which primitives, where, how they join, what to write."""
 
-    robot: str = setting(doc="a built-in robot ('" + "', '".join(ROBOTS) + "') or the "
+    robot: str = setting(doc="a built-in robot ('" + "', '".join(registry.names()) + "') or the "
                          "path of a URDF/SDF model file (relative to the show file)",
                          path=True)
     libraries: Mapping[str, str] = setting(
@@ -444,17 +444,17 @@ class Show:
 
     @property
     def program_name(self) -> str:
-        """``outputs.program``, or the show file's name made a valid program name."""
+        """``outputs.program``, or the show file's name made a valid program name for the
+        robot's controller (`planner.export.controllers.program_name`: FANUC TP names
+        have at most 8 characters, RAPID module names 32)."""
         if self.outputs.program:
             return self.outputs.program
-        import re
         from pathlib import Path
 
+        from planner.export.controllers import controller_for, program_name
+
         stem = Path(self.file).stem if self.file else "show"
-        name = re.sub(r"[^A-Za-z0-9_]", "_", stem).upper()
-        # FANUC TP names have at most 8 characters, RAPID module names 36.
-        longest = 8 if self.robot == "fanuc_lrmate200ic" else 36
-        return (name if name[:1].isalpha() else "P" + name)[:longest]
+        return program_name(stem, controller_for(self.robot))
 
 
 #: Sections in the order of the reference, with their key paths.

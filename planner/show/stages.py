@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
+from planner.export.files import subsample
 
 #: Largest sampling step of the joint mapping and the limit checks, s (1 kHz).
 MAP_DT = 1e-3
@@ -49,8 +50,6 @@ PEN_RADIUS = 0.006
 #: plane for tilts up to 45°; the ball touches the sheet (declare [tool, sheet]).
 PEN_TIP = PEN_RADIUS
 PEN_TIP_RADIUS = 0.0005
-_DEFAULT_FORMATS = {"fanuc": ("tp", "xml", "joints"), "abb": ("rapid", "xml", "joints"),
-                    None: ("xml", "joints")}
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -68,29 +67,10 @@ def _at(show, key: str) -> str:
     return show.file if line is None else f"{show.file}:{line}"
 
 
-def controller_kind(robot_name: str) -> str | None:
-    """``"fanuc"`` or ``"abb"`` for a built-in robot, ``None`` for another model (no
-    controller convention: no program, only the data files)."""
-    from planner.export.conventions import CONTROLLERS
-
-    entry = CONTROLLERS.get(robot_name)
-    return None if entry is None else entry.kind
-
-
 def map_step(step: float) -> float:
     """The mapping step: ``step`` divided into whole parts no longer than `MAP_DT`, so that
     the samples of ``joints.csv`` (every ``step``) are mapped samples."""
     return step / math.ceil(step / MAP_DT - 1e-9)
-
-
-def subsample(times: np.ndarray, step: float) -> np.ndarray:
-    """Indices of the samples on the grid ``step`` (s) from times[0], plus the last one."""
-    dt = times[1] - times[0] if times.size > 1 else step
-    k = max(1, int(round(step / dt)))
-    idx = np.arange(0, times.size, k)
-    if idx[-1] != times.size - 1:
-        idx = np.r_[idx, times.size - 1]
-    return idx
 
 
 def orientation_of(show, X_BW, speed: float, duration: float):
@@ -435,78 +415,32 @@ def _check_in_parts(ctx, scene, times, q, allowed, check):
 
 # ---------------------------------------------------------------------------- export
 def export_stage(ctx) -> None:
-    """The controller program, ``trajectory.xml``, ``joints.csv`` and ``limits.txt`` (see
-    the module docstring). Nothing past a limit (`planner.export.check_exportable`)."""
-    from planner.export import (
-        check_exportable,
-        format_joints_csv,
-        format_rapid,
-        format_tp,
-        format_xml,
-        instructions,
-    )
-    from planner.export.tp import validate_name
+    """The controller program, ``trajectory.xml``, ``joints.csv`` and ``limits.txt``
+    (`planner.export.export_plan`, see the module docstring). Nothing past a limit."""
+    from planner.export import default_formats, export_plan
 
-    show, jt = ctx.show, ctx.joints
-    out = show.outputs
-    kind = controller_kind(jt.robot_name)
-    formats = tuple(out.formats) if out.formats is not None else _DEFAULT_FORMATS[kind]
-    program_format = {"fanuc": "tp", "abb": "rapid", None: None}[kind]
-    for f in formats:
-        if f in ("tp", "rapid") and f != program_format:
-            raise InputError(f"'{f}' is not a program for the {jt.robot_name} controller",
-                             name="outputs.formats", value=f,
-                             valid=", ".join(repr(x) for x in (program_format, "xml",
-                                                               "joints") if x),
-                             source=_at(show, "outputs.formats"))
-    check_exportable(jt)
+    show, jt, out = ctx.show, ctx.joints, ctx.show.outputs
+    formats = tuple(out.formats) if out.formats is not None else \
+        default_formats(jt.robot_name)
+    if ctx.preview and "joints" not in formats:
+        formats += ("joints",)      # the preview reads joints.csv
+    notes = [ctx.limit_text_extra] if getattr(ctx, "limit_text_extra", None) else []
+    notes += [f"note: {note}" for note in ctx.report.get("notes", ())]
     _say(ctx, "exporting")
-    name = show.program_name
-    zone, custom = (f"CNT{out.cnt}", None) if kind == "fanuc" else _rapid_zone(out.zone)
-    instr = None
-    if kind is not None:
-        instr = instructions(jt.times, jt.q, robot_name=jt.robot_name,
-                             min_step=out.min_step, zone=zone, custom_zones=custom)
-    stamp = ctx.timestamp
-    if program_format in formats:
-        if kind == "fanuc":
-            validate_name(name, "outputs.program")
-            program = format_tp(instr, name, timestamp=stamp)
-            suffix = ".ls"
-        else:
-            program = format_rapid(instr, name, timestamp=stamp)
-            suffix = ".mod"
-        ctx.files.update(program if isinstance(program, dict)
-                         else {f"{name}{suffix}": program})
-    if "xml" in formats:
-        ctx.files["trajectory.xml"] = format_xml(jt.times, jt.q)
-    if "joints" in formats or ctx.preview:
-        idx = subsample(jt.times, show.outputs.step)
-        ctx.files["joints.csv"] = format_joints_csv(jt.times[idx], jt.q[idx],
-                                                    robot_name=jt.robot_name)
-    limits = jt.report.summary() + "\n"
-    if instr is not None:
-        limits += instr.summary() + "\n"
-    if getattr(ctx, "limit_text_extra", None):
-        limits += ctx.limit_text_extra + "\n"
-    for note in ctx.report.get("notes", ()):
-        limits += f"note: {note}\n"
-    ctx.files["limits.txt"] = limits
-    if instr is not None and program_format in formats:
-        ctx.report["program"] = {"name": name, "controller": kind, "moves": len(instr),
-                                 "min_step": out.min_step, "zone": zone,
-                                 "max_deviation_deg": float(instr.max_deviation)}
+    export = export_plan(jt, name=show.program_name, timestamp=ctx.timestamp,
+                         min_step=out.min_step, formats=formats, joints_step=out.step,
+                         cnt=out.cnt, zone_radius=out.zone, limits_notes=notes,
+                         keys={"formats": "outputs.formats", "name": "outputs.program"},
+                         source=_at(show, "outputs.formats"))
+    ctx.files.update(export.files)
+    if export.program_files:
+        ctx.report["program"] = {"name": show.program_name,
+                                 "controller": export.controller.kind,
+                                 "moves": len(export.instructions),
+                                 "min_step": out.min_step, "zone": export.zone,
+                                 "max_deviation_deg":
+                                     float(export.instructions.max_deviation)}
     ctx.stages.append("export")
-
-
-def _rapid_zone(mm: float):
-    from planner.export.instructions import RAPID_ZONES
-
-    name = f"z{mm:g}"
-    if name in RAPID_ZONES:
-        return name, None
-    custom = "zplanner" + f"{mm:g}".replace(".", "_")
-    return custom, {custom: float(mm)}
 
 
 # ----------------------------------------------------------------- plots and preview

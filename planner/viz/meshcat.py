@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from planner import files
-from planner._checks import finite, float_array
+from planner._checks import finite, float_array, increasing
 from planner.errors import InputError, PlannerError
 from planner.robots import _validate
 
@@ -94,9 +94,7 @@ def _inputs(times, q, path_points, via_points, via_labels) -> _Path:
         raise InputError("must be a non-empty 1-D array (s)", name="times",
                          value=t.shape)
     finite(t, "times")
-    if t.size > 1 and np.any(np.diff(t) <= 0):
-        i = int(np.argmax(np.diff(t) <= 0)) + 1
-        raise InputError("must increase strictly", name="times", index=i, value=t[i])
+    increasing(t, "times")
     arr, _ = _validate.joints(q)
     if arr.shape[0] != t.size:
         raise InputError("must have one row per time", name="q", value=arr.shape,

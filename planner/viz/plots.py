@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from planner import files
-from planner._checks import finite, float_array
+from planner._checks import finite, float_array, increasing
 from planner.errors import InputError
 
 DPI = 100
@@ -237,9 +237,7 @@ def _times(times, name: str = "times") -> np.ndarray:
     t = _vector(times, name)
     if t.size < 2:
         raise InputError("need at least two samples", name=name, value=t.size)
-    if np.any(np.diff(t) <= 0):
-        i = int(np.argmax(np.diff(t) <= 0)) + 1
-        raise InputError("must increase strictly", name=name, index=i, value=t[i])
+    increasing(t, name)
     return t
 
 

@@ -143,6 +143,31 @@ def test_rebuilds_are_byte_identical(hey, tmp_path, monkeypatch):
     assert set(timings["stages"]) >= {"compose", "joints", "collisions", "export"}
 
 
+def test_cli_api_and_export_plan_write_the_same_bytes(hey, tmp_path, monkeypatch):
+    """One export path: the CLI's build, the API's build and `export_plan` called on the
+    build's joint trajectory write the same program, joints and XML bytes."""
+    from planner.export import export_plan
+
+    out, result = hey
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", EPOCH)
+    cli_out = tmp_path / "cli"
+    assert run("build", HEY, "--out", cli_out, "-q").exit_code == 0
+    exported = {"HEY.ls", "trajectory.xml", "joints.csv"}
+    for name in exported:
+        assert (cli_out / name).read_bytes() == (out / name).read_bytes(), name
+    show = load_show(HEY)
+    direct = export_plan(result.joints, name=show.program_name, min_step=show.outputs.min_step,
+                         cnt=show.outputs.cnt, joints_step=show.outputs.step)
+    assert set(direct.files) == exported | {"limits.txt"}
+    for name in exported:
+        data = direct.files[name]
+        data = data.encode("utf-8") if isinstance(data, str) else data
+        assert data == (out / name).read_bytes(), name
+    # The build's limits.txt is export_plan's plus the build's notes.
+    assert (out / "limits.txt").read_text(encoding="utf-8").startswith(
+        direct.files["limits.txt"])
+
+
 def test_dates_come_from_the_show_file_without_source_date_epoch(tmp_path, monkeypatch):
     import os
 

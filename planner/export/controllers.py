@@ -1,0 +1,178 @@
+"""The controllers the planner writes programs for, one `Controller` per kind.
+
+A robot names its controller's kind in `planner.robots.registry` (``"fanuc"`` for the LR
+Mate 200iC, ``"abb"`` for the IRB 120); everything about the controller's program is here:
+its format and file suffix, the program-name rule (used by the show loader, the build and
+the formatters alike), the default formats, the zones, and the format's limits (TP pages
+of 1,000 moves, RAPID modules of 5,000, ≤ 8-character TP names, …).
+
+    >>> from planner.export.controllers import controller_for
+    >>> controller_for("fanuc_lrmate200ic").check_name("HEY")
+    'HEY'
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from planner.errors import InputError
+from planner.robots import registry
+
+#: Zones RAPID predefines (zonedata, mm); others must be declared by the module.
+RAPID_ZONES = ("fine", "z0", "z1", "z5", "z10", "z15", "z20", "z30", "z40", "z50", "z60",
+               "z80", "z100", "z150", "z200")
+
+#: Longest program name of a robot without a controller (a RAPID-like identifier).
+_LONGEST_OTHER = 36
+
+
+@dataclass(frozen=True, eq=False)
+class Controller:
+    """A controller kind and its program format.
+
+    Attributes:
+        kind: ``"fanuc"`` or ``"abb"`` (what robots name in the registry).
+        name: the controller (``"R-30iA"``, ``"IRC5"``).
+        program_format: the format name in a show's ``outputs.formats`` (``"tp"``,
+            ``"rapid"``).
+        suffix: the program file's suffix (``".ls"``, ``".mod"``).
+        name_pattern: what a program name must match in full.
+        name_rule: the same in words (for messages).
+        longest_name: the longest program name, characters.
+        uppercase_names: names are upper case (a show file's name is made upper case).
+        default_zone: the termination of the timed moves by default.
+        fine: the termination that stops on the point.
+        moves_per_file: moves per program file before splitting (TP pages, RAPID modules).
+    """
+
+    kind: str
+    name: str
+    program_format: str
+    suffix: str
+    name_pattern: re.Pattern
+    name_rule: str
+    longest_name: int
+    uppercase_names: bool
+    default_zone: str
+    fine: str
+    moves_per_file: int
+
+    @property
+    def default_formats(self) -> tuple[str, ...]:
+        """The program, ``xml`` and ``joints``."""
+        return (self.program_format, "xml", "joints")
+
+    def check_name(self, name, what: str = "name") -> str:
+        """``name`` if it is a valid program name for this controller, else an
+        `InputError` naming ``what``."""
+        problem = self.name_problem(name)
+        if problem is not None:
+            raise InputError(problem, name=what, value=name, valid=self.name_rule)
+        return name
+
+    def is_name(self, name) -> bool:
+        """Whether ``name`` is a valid program name."""
+        return isinstance(name, str) and self.name_pattern.fullmatch(name) is not None
+
+    def name_problem(self, name) -> str | None:
+        """What is wrong with ``name`` as a program name (valid: `name_rule`), or
+        ``None``."""
+        return None if self.is_name(name) else f"not a {_BRAND[self.kind]} program name"
+
+    def program_name(self, stem: str) -> str:
+        """A valid program name made from a file name's stem (e.g. the show file's)."""
+        return program_name(stem, self)
+
+    def zone(self, *, cnt: int | None = None, radius: float | None = None):
+        """``(zone, custom_zones)`` for `planner.export.instructions`: FANUC ``CNT<cnt>``;
+        ABB the predefined ``z<radius>`` when RAPID has it, else a zone the module declares
+        (``zplanner<radius>``, mm). ``None`` → the default zone."""
+        if self.kind == "fanuc":
+            return (None if cnt is None else f"CNT{cnt}"), None
+        if radius is None:
+            return None, None
+        name = f"z{radius:g}"
+        if name in RAPID_ZONES:
+            return name, None
+        custom = "zplanner" + f"{radius:g}".replace(".", "_")
+        return custom, {custom: float(radius)}
+
+
+_BRAND = {"fanuc": "FANUC", "abb": "RAPID"}
+
+FANUC_R30IA = Controller(
+    kind="fanuc", name="R-30iA", program_format="tp", suffix=".ls",
+    name_pattern=re.compile(r"[A-Z][A-Z0-9_]{0,7}"),
+    name_rule="1–8 characters: an uppercase letter, then A–Z, 0–9 or _",
+    longest_name=8, uppercase_names=True, default_zone="CNT100", fine="FINE",
+    moves_per_file=1000)
+ABB_IRC5 = Controller(
+    kind="abb", name="IRC5", program_format="rapid", suffix=".mod",
+    name_pattern=re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}"),
+    name_rule="a RAPID identifier: a letter, then letters, digits or _, ≤ 32 characters",
+    longest_name=32, uppercase_names=True, default_zone="z50", fine="fine",
+    moves_per_file=5000)
+
+#: kind → `Controller`.
+CONTROLLERS = {c.kind: c for c in (FANUC_R30IA, ABB_IRC5)}
+#: The program formats of all controllers (``"tp"``, ``"rapid"``).
+PROGRAM_FORMATS = tuple(c.program_format for c in CONTROLLERS.values())
+#: The data formats every robot can write.
+DATA_FORMATS = ("xml", "joints")
+
+
+def program_name(stem: str, controller: Controller | None = None) -> str:
+    """A program name made from ``stem``: non-identifier characters become ``_``, upper
+    case, ``P`` in front unless it starts with a letter, cut to the controller's longest
+    name (36 characters without a controller)."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", stem)
+    if controller is None or controller.uppercase_names:
+        name = name.upper()
+    longest = _LONGEST_OTHER if controller is None else controller.longest_name
+    return (name if name[:1].isalpha() else "P" + name)[:longest]
+
+
+def controller_for(robot_name) -> Controller | None:
+    """The `Controller` of a registered robot, or ``None`` (a model file, a robot without
+    a controller)."""
+    entry = registry.find(robot_name)
+    return None if entry is None or entry.controller is None else \
+        CONTROLLERS[entry.controller]
+
+
+def controller(robot_name) -> Controller:
+    """The `Controller` of a registered robot, or an `InputError`."""
+    found = controller_for(robot_name)
+    if found is None:
+        raise InputError("no controller convention for this robot", name="robot_name",
+                         value=robot_name,
+                         valid=", ".join(sorted(n for n in registry.names()
+                                                if controller_for(n) is not None)))
+    return found
+
+
+def default_formats(robot_name) -> tuple[str, ...]:
+    """The formats the export writes for ``robot_name`` by default: the registry's, else
+    its controller's (program, xml, joints), else the data files."""
+    entry = registry.find(robot_name)
+    if entry is not None and entry.formats is not None:
+        return tuple(entry.formats)
+    found = controller_for(robot_name)
+    return DATA_FORMATS if found is None else found.default_formats
+
+
+def format_problems(robot_name, formats) -> list[tuple[int, str, str, str]]:
+    """What is wrong with ``formats`` for ``robot_name``: a program of another controller,
+    as ``(index, message, format, valid)`` for each."""
+    found = controller_for(robot_name)
+    program = None if found is None else found.program_format
+    valid = ", ".join(repr(x) for x in (program, *DATA_FORMATS) if x)
+    return [(k, f"'{f}' is not a program for the {robot_name} controller", f, valid)
+            for k, f in enumerate(formats or ())
+            if f in PROGRAM_FORMATS and f != program]
+
+
+__all__ = ["ABB_IRC5", "CONTROLLERS", "DATA_FORMATS", "FANUC_R30IA", "PROGRAM_FORMATS",
+           "RAPID_ZONES", "Controller", "controller", "controller_for", "default_formats",
+           "format_problems", "program_name"]
