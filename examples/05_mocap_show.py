@@ -22,13 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.build import build_show
 from planner.errors import InputError, PlannerError
 from planner.mj import chord_times, mjto
 from planner.mocap import read_recording
 from planner.mocap.pipeline import cut, fit_span, names_for, prepare
 from planner.primitives import save_library
 from planner.show import load_show
-from planner.show.build import build_show
 
 HERE = Path(__file__).resolve().parent
 TEMPLATE = HERE / "mocap_show.yaml"

@@ -22,8 +22,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from planner.build import build_show  # noqa: E402
 from planner.show import load_show  # noqa: E402
-from planner.show.build import build_show  # noqa: E402
 
 HEY = ROOT / "examples" / "hey.yaml"
 TEXT = "the quick brown fox jumps over the lazy dog while five wizards hex a jolly dwarf"

@@ -54,8 +54,8 @@ def command(show, out, compare, speed, fit_limits, no_plots, no_preview, force, 
     an unreachable pose or a singularity stops the build (exit 1) before anything is
     written. The folder is replaced all at once: a stopped build leaves the previous
     outputs or the complete new ones."""
+    from planner.build import build_show
     from planner.show import load_show
-    from planner.show.build import build_show
 
     if quiet and verbose:
         raise click.UsageError("--quiet and --verbose exclude each other")

@@ -59,8 +59,8 @@ def command(source, port, html, out, force, quiet, verbose):
         raise click.UsageError("--out is for a show file; BUILD_DIR is already built")
     try:
         if folder.is_file():
+            from planner.build import build_show
             from planner.show import load_show
-            from planner.show.build import build_show
 
             if out is None:
                 temporary = Path(tempfile.mkdtemp(prefix="planner-view-"))

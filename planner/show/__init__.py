@@ -6,9 +6,8 @@ errors name the key path, the line, the value and what is allowed.
 
 Public API: `load_show`, `Show` and the section classes of `planner.show.schema`,
 `ShowFileError`, `ShowFileErrors`; `planner.show.check.check_show` (what ``planner check``
-runs), `planner.show.build.build_show` (what ``planner build`` runs) and its stages in
-`planner.show.stages` (joints and limits, collisions, export, plots, preview),
-`planner.show.docs.render_reference` (the README's reference tables).
+runs), `planner.show.docs.render_reference` (the README's reference tables). Building a
+show (what ``planner build`` runs) is `planner.build.build_show`, the layer above.
 """
 
 from planner.show.loader import ShowFileError, ShowFileErrors, collect_errors, load_show

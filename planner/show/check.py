@@ -110,12 +110,12 @@ def check_placement(show: Show, items) -> list[ShowFileError]:
     plane) must lie on the sheet when the workspace has one: 0 ≤ x ≤ width,
     0 ≤ y ≤ height, z = 0 in W (± `SHEET_TOLERANCE`); and no via point may lie inside
     a box of the cell unless ``[tool, box]`` is in ``cell.contact_allowed``."""
-    from planner.show.schema import _pose
+    from planner.show.schema import pose
 
     problems: list[ShowFileError] = []
     sheet = show.workspace.sheet
     allowed = {frozenset(pair) for pair in show.cell.contact_allowed}
-    boxes = [(box, np.linalg.inv(_pose(box.translation, box.rotation)))
+    boxes = [(box, np.linalg.inv(pose(box.translation, box.rotation)))
              for box in show.cell.boxes if frozenset(("tool", box.name)) not in allowed]
     off_sheet: dict[int, tuple] = {}
     in_box: dict[int, tuple] = {}

@@ -120,7 +120,7 @@ def spec_of(f) -> Spec:
     return f.metadata["spec"]
 
 
-def _rotation_rpy(rpy_deg) -> np.ndarray:
+def rotation_rpy(rpy_deg) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll) from (roll, pitch, yaw) in degrees (Drake's
     `RollPitchYaw` convention: extrinsic x, then y, then z)."""
     r, p, y = np.radians(np.asarray(rpy_deg, dtype=float))
@@ -133,9 +133,11 @@ def _rotation_rpy(rpy_deg) -> np.ndarray:
     ])
 
 
-def _pose(xyz, rpy_deg) -> np.ndarray:
+def pose(xyz, rpy_deg) -> np.ndarray:
+    """The 4×4 pose (read-only) of a translation xyz (m) and a rotation rpy (deg,
+    `rotation_rpy`)."""
     X = np.eye(4)
-    X[:3, :3] = _rotation_rpy(rpy_deg)
+    X[:3, :3] = rotation_rpy(rpy_deg)
     X[:3, 3] = xyz
     X.setflags(write=False)
     return X
@@ -177,7 +179,7 @@ class Workspace:
     @property
     def X_BW(self) -> np.ndarray:
         """Pose of W in B, 4×4, metres (read-only)."""
-        return _pose(self.translation, self.rotation)
+        return pose(self.translation, self.rotation)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -197,7 +199,7 @@ class Tool:
     @property
     def X_FT(self) -> np.ndarray:
         """Pose of the TCP in the flange frame, 4×4, metres (read-only)."""
-        return _pose(self.xyz, self.rpy)
+        return pose(self.xyz, self.rpy)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -225,7 +227,7 @@ class Orientation:
     @property
     def R_WT(self) -> np.ndarray:
         """The fixed orientation of T in W, 3×3."""
-        return _rotation_rpy(self.rpy)
+        return rotation_rpy(self.rpy)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -300,7 +302,7 @@ class Place:
     @property
     def R_WP(self) -> np.ndarray:
         """The rotation of the primitive's frame P in W, 3×3."""
-        return _rotation_rpy(self.rotation)
+        return rotation_rpy(self.rotation)
 
 
 @dataclass(frozen=True, kw_only=True)

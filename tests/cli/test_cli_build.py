@@ -19,14 +19,14 @@ sys.path.insert(0, str(ROOT / "tests" / "show"))
 
 from _showlib import SMALL, write_library, write_show  # noqa: E402
 
-from planner.cli import main  # noqa: E402
-from planner.export import write_outputs  # noqa: E402
-from planner.show import load_show  # noqa: E402
-from planner.show.build import (  # noqa: E402
+from planner.build import (  # noqa: E402
     TRAJECTORY_COLUMNS,
     VIA_COLUMNS,
     build_show,
 )
+from planner.cli import main  # noqa: E402
+from planner.export import write_outputs  # noqa: E402
+from planner.show import load_show  # noqa: E402
 
 HEY = ROOT / "examples" / "hey.yaml"
 REPORT_KEYS = {"method", "duration", "via_points", "jerk_cost", "solve_seconds", "robot",

@@ -29,8 +29,8 @@ BEATS = {"flag/raise": 2, "flag/wave": 4, "flag/circle": 4, "flag/figure_eight":
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
+    from planner.build import build_show
     from planner.show import load_show
-    from planner.show.build import build_show
 
     out = tmp_path_factory.mktemp("flag") / "build"
     show = load_show(FLAG)
@@ -88,10 +88,10 @@ def test_build_passes_the_limits_and_writes_rapid(built):
 def test_the_program_is_at_each_movement_start_on_its_beat(built):
     """Joint targets read back from FLAG.mod, at the beats where movements start, put the
     TCP (forward kinematics) on the placed primitives' first via points."""
+    from planner.build.stages import load_robot
     from planner.export.conventions import from_controller
     from planner.export.readback import parse_rapid
     from planner.show.items import show_items
-    from planner.show.stages import load_robot
 
     show, result = built
     program = parse_rapid((result.folder / "FLAG.mod").read_text(encoding="utf-8"))
@@ -114,8 +114,8 @@ def test_rapidchecker_accepts_a_shortened_module(tmp_path):
     """rapidchecker on the same show with program points every 80 ms (≈ 23 ms per
     MoveAbsJ line to check: the 10 ms module's 1000 moves would take half a minute)."""
     pytest.importorskip("rapidchecker", reason="rapidchecker is not installed")
+    from planner.build import build_show
     from planner.show import load_show
-    from planner.show.build import build_show
 
     (tmp_path / "libraries").mkdir()
     (tmp_path / "libraries" / "flag").symlink_to(LIBRARY, target_is_directory=True)

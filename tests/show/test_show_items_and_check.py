@@ -210,8 +210,8 @@ def test_hey_example_maps_to_joints_comfortably():
     """The arm writes "hey" on one analytic IK branch, far from singularities (condition
     number of J below 20, |q5| above 20°) and within its position and speed limits."""
     from planner import robots
+    from planner.build import transform_trajectory
     from planner.robots import map_trajectory
-    from planner.show.build import transform_trajectory
     from planner.show.items import compose_show
 
     show = load_show(HEY)

@@ -11,9 +11,9 @@ import pytest
 from click.testing import CliRunner
 from numpy.testing import assert_allclose
 
+from planner.build import build_show
 from planner.cli import main
 from planner.show import load_show
-from planner.show.build import build_show
 
 ROOT = Path(__file__).resolve().parents[2]
 HEY = ROOT / "examples" / "hey.yaml"
@@ -285,8 +285,8 @@ def test_formats_select_the_files(tmp_path):
 
 
 def test_a_stop_midway_leaves_the_previous_program(hey, tmp_path, monkeypatch):
+    from planner.build import stages
     from planner.errors import SolverError
-    from planner.show import stages
 
     out, _ = hey
     copy = tmp_path / "out"
@@ -328,11 +328,11 @@ def test_key_orientations_and_mixed_ik(tmp_path):
     result = build_show(load_show(show), tmp_path / "out", plots=False, preview=False)
     jt = result.joints
     assert jt.ik == "mixed" and jt.rotation_error.max() < 1e-6
-    from planner.show.schema import _rotation_rpy
+    from planner.show.schema import rotation_rpy
 
     X_BW = load_show(show).workspace.X_BW
-    R_first = X_BW[:3, :3] @ _rotation_rpy([210, 0, 0])
-    R_last = X_BW[:3, :3] @ _rotation_rpy([205, 0, 10])
+    R_first = X_BW[:3, :3] @ rotation_rpy([210, 0, 0])
+    R_last = X_BW[:3, :3] @ rotation_rpy([205, 0, 10])
     assert_allclose(jt.X_BT[0, :3, :3], R_first, atol=1e-9)
     assert_allclose(jt.X_BT[-1, :3, :3], R_last, atol=1e-9)
 
@@ -359,9 +359,8 @@ def test_rmr_mode_is_mixed_ik_with_rmr_everywhere(tmp_path):
 
 def test_the_export_stage_refuses_a_plan_past_a_limit_by_itself(tmp_path):
     """Even if an earlier stage let it through, no program is formatted past a limit."""
+    from planner.build import BuildContext, stages
     from planner.errors import LimitError
-    from planner.show import stages
-    from planner.show.build import BuildContext
 
     show = load_show(HEY)
     base = build_show(show, tmp_path / "base", stages=())
@@ -387,9 +386,9 @@ def test_the_export_stage_refuses_a_plan_past_a_limit_by_itself(tmp_path):
 def test_a_flat_ended_pen_would_cut_into_the_table(tmp_path, monkeypatch):
     """The tilted pen's tip model matters: a flat-ended cylinder of the same radius dips
     r·sin 30° = 3 mm below the tip, through the 1 mm sheet into the table."""
-    from planner.show import stages
+    from planner.build import stages
 
-    monkeypatch.setattr(stages, "PEN_TIP", 0.0)
+    monkeypatch.setattr(stages.collisions, "PEN_TIP", 0.0)
     result = run("build", HEY, "--out", tmp_path / "out", "--no-plots", "--no-preview")
     assert result.exit_code == 1 and "collision: pen and table" in result.output
 
@@ -442,8 +441,9 @@ def test_collisions_checked_in_parts_equal_one_check(hey, monkeypatch):
     report of one check."""
     from types import SimpleNamespace
 
+    from planner.build import stages
+    from planner.export import subsample
     from planner.robots.collision import check_collisions
-    from planner.show import stages
     from planner.viz.scene import build_scene
 
     out, result = hey
@@ -452,11 +452,11 @@ def test_collisions_checked_in_parts_equal_one_check(hey, monkeypatch):
     scene = build_scene(show.robot, tool=pen, sheet=sheet, boxes=boxes)
     allowed = stages.allowed_pairs(show, scene)
     jt = result.joints
-    idx = stages.subsample(jt.times, 0.01)
+    idx = subsample(jt.times, 0.01)
     messages = []
-    monkeypatch.setattr(stages, "_COLLISION_PART", 50)
+    monkeypatch.setattr(stages.collisions, "_COLLISION_PART", 50)
     ctx = SimpleNamespace(progress=messages.append)
-    parts = stages._check_in_parts(ctx, scene, jt.times[idx], jt.q[idx], allowed,
+    parts = stages.collisions._check_in_parts(ctx, scene, jt.times[idx], jt.q[idx], allowed,
                                    check_collisions)
     whole = check_collisions(scene, jt.times[idx], jt.q[idx], allowed=allowed)
     assert len(messages) == 4 and messages[-1].startswith("  collisions: 100 %")
