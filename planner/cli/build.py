@@ -4,31 +4,20 @@ from __future__ import annotations
 
 import click
 
-from planner.cli import handle_errors
-
-
-def progress_printer(command: str, *, quiet: bool, verbose: bool):
-    """``progress(message)`` printing ``planner COMMAND: message…`` on stderr when stderr
-    is a terminal (always with ``verbose``, never with ``quiet``), with the seconds since
-    the previous message; or ``None``."""
-    import sys
-    import time
-
-    if quiet or not (verbose or sys.stderr.isatty()):
-        return None
-    began = [time.perf_counter()]
-
-    def progress(message):
-        now = time.perf_counter()
-        click.echo(f"planner {command}: [{now - began[0]:6.2f} s] {message}…", err=True)
-
-    return progress
+from planner.cli.options import (
+    force_option,
+    handle_errors,
+    out_option,
+    progress_printer,
+    quiet_option,
+    verbose_option,
+)
 
 
 @click.command("build")
 @click.argument("show", type=click.Path(dir_okay=False))
-@click.option("-o", "--out", required=True, type=click.Path(file_okay=False),
-              help="The build folder (created; a non-empty one needs --force).")
+@out_option("The build folder (created; a non-empty one needs --force).", required=True,
+            short=True)
 @click.option("--compare", is_flag=True,
               help="Also compose with every method (assembly, approximated, optimized, "
                    "mjto): their jerk costs and durations in report.json, compare.png.")
@@ -40,10 +29,9 @@ def progress_printer(command: str, *, quiet: bool, verbose: bool):
                    "limit holds, instead of refusing it.")
 @click.option("--no-plots", is_flag=True, help="Do not write the PNG plots.")
 @click.option("--no-preview", is_flag=True, help="Do not write preview.html.")
-@click.option("--force", is_flag=True, help="Replace a non-empty build folder.")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
-@click.option("-v", "--verbose", is_flag=True,
-              help="Progress even when stderr is not a terminal, and the limit report.")
+@force_option("Replace a non-empty build folder.")
+@quiet_option()
+@verbose_option("Progress even when stderr is not a terminal, and the limit report.")
 @handle_errors
 def command(show, out, compare, speed, fit_limits, no_plots, no_preview, force, quiet,
             verbose):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from planner.cli import handle_errors
+from planner.cli.options import handle_errors
 
 
 @click.command("check")

@@ -9,7 +9,7 @@ import time
 
 import click
 
-from planner.cli import handle_errors
+from planner.cli.options import force_option, handle_errors, out_option
 
 DEFAULT_CHARS = string.ascii_lowercase
 
@@ -38,8 +38,7 @@ MAX_HEIGHT = 1.0
               help="Hershey font name (see 'planner letters fonts').")
 @click.option("--height", type=float, required=True,
               help="Cap height in metres (baseline to cap line of the font; 0 < M ≤ 1).")
-@click.option("--out", "out", type=click.Path(file_okay=False), required=True,
-              help="Library folder to write.")
+@out_option("Library folder to write.", required=True)
 @click.option("--lift", type=float, default=None,
               help="Pen lift between strokes in metres (+z). [default: 0.005]")
 @click.option("--speed", type=float, default=None,
@@ -49,7 +48,7 @@ MAX_HEIGHT = 1.0
                    "rounding noise (0: the vertices as they are). [default: 1]")
 @click.option("--chars", default=DEFAULT_CHARS, show_default=True,
               help="Characters to build (each once).")
-@click.option("--force", is_flag=True, help="Replace an existing library in --out.")
+@force_option("Replace an existing library in --out.")
 @handle_errors
 def build(font, height, out, lift, speed, smoothing, chars, force):
     """Build one minimum-jerk primitive per glyph and save them as a library folder.

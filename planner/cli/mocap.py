@@ -17,7 +17,7 @@ from pathlib import Path
 
 import click
 
-from planner.cli import handle_errors
+from planner.cli.options import force_option, handle_errors, out_option
 
 _units_option = click.option(
     "--units", default=None, metavar="UNIT",
@@ -95,8 +95,7 @@ def list_command(file, units, up, max_gap):
 @group.command("import")
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
 @click.option("--marker", required=True, help="The channel (marker or joint) to import.")
-@click.option("--out", "out", required=True, type=click.Path(file_okay=False),
-              help="Library folder to add the primitives to (created if missing).")
+@out_option("Library folder to add the primitives to (created if missing).", required=True)
 @click.option("--start", type=float, default=None, help="Start time, s from the first frame.")
 @click.option("--end", type=float, default=None, help="End time, s from the first frame.")
 @click.option("--split", type=click.Choice(["none", "auto"]), default="none",
@@ -126,8 +125,7 @@ def list_command(file, units, up, max_gap):
 @_up_option
 @click.option("--plot", is_flag=True, help="Write LIBDIR/plots/<primitive>.png: the "
                                            "recording against its fit.")
-@click.option("--force", is_flag=True, help="Replace primitives (and plots) of the same "
-                                            "name.")
+@force_option("Replace primitives (and plots) of the same name.")
 @click.option("--name", "prefix", default=None,
               help="Primitive name, or prefix of the numbered names (default: the marker).")
 @handle_errors

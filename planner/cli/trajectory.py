@@ -6,7 +6,7 @@ import time
 
 import click
 
-from planner.cli import handle_errors
+from planner.cli.options import force_option, handle_errors
 
 
 @click.command("trajectory")
@@ -24,8 +24,7 @@ from planner.cli import handle_errors
               help="Output sampling step in seconds.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="Write t, positions, velocities and accelerations to this CSV.")
-@click.option("--force", is_flag=True,
-              help="Overwrite the output file if it exists (never the input).")
+@force_option("Overwrite the output file if it exists (never the input).")
 @handle_errors
 def command(points, duration, timing, method, dt, output, force):
     """Solve the minimum-jerk trajectory through the via points in POINTS (CSV).

@@ -7,7 +7,14 @@ import time
 
 import click
 
-from planner.cli import handle_errors
+from planner.cli.options import (
+    force_option,
+    handle_errors,
+    out_option,
+    progress_printer,
+    quiet_option,
+    verbose_option,
+)
 
 
 @click.command("view")
@@ -17,14 +24,11 @@ from planner.cli import handle_errors
                    "7000-7099).")
 @click.option("--html", "html", type=click.Path(dir_okay=False), default=None,
               help="Write a self-contained HTML preview to this file instead of serving.")
-@click.option("-o", "--out", type=click.Path(file_okay=False), default=None,
-              help="With a show file: build into this folder (default: a temporary one, "
-                   "deleted afterwards).")
-@click.option("--force", is_flag=True,
-              help="Replace an existing --html file (and a non-empty --out folder).")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (and the URL).")
-@click.option("-v", "--verbose", is_flag=True,
-              help="Progress even when stderr is not a terminal.")
+@out_option("With a show file: build into this folder (default: a temporary one, "
+            "deleted afterwards).", short=True)
+@force_option("Replace an existing --html file (and a non-empty --out folder).")
+@quiet_option("Print nothing but errors (and the URL).")
+@verbose_option("Progress even when stderr is not a terminal.")
 @handle_errors
 def command(source, port, html, out, force, quiet, verbose):
     """Animate the robot of BUILD_DIR (joints.csv, report.json; trajectory.csv and
@@ -40,7 +44,6 @@ def command(source, port, html, out, force, quiet, verbose):
     import tempfile
     from pathlib import Path
 
-    from planner.cli.build import progress_printer
     from planner.viz.view import load_build, view_build
 
     if html is not None and port is not None:
