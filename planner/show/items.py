@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import InputError
-from planner.show.loader import ShowFileError
 from planner.show.schema import Show, TransitionSpec
+from planner.show.typed_yaml import ShowFileError
 
 
 @dataclass(frozen=True)

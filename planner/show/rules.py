@@ -1,0 +1,229 @@
+"""The show's rules between keys, checked after the typed conversion: the robot (a
+registered name or a model file), the libraries (found and loaded), every primitive and
+letter of the sequence, transitions, key orientations, the cell's bodies, the outputs and
+what the export will accept (program formats and names, `planner.export.controllers`).
+
+`ShowRules` is a mixin of `planner.show.typed_yaml.TypedYamlLoader` (its ``error``,
+``folder``, ``lines``, ``failed_under``); `planner.show.loader` combines the two.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import types
+
+from planner.errors import InputError
+from planner.robots import registry
+from planner.show import schema
+from planner.show.schema import Show
+from planner.show.typed_yaml import hint, listing
+
+
+class ShowRules:
+    """The show's cross-field rules (see the module docstring)."""
+
+    def resolve(self, show: Show) -> Show:
+        robot = self.resolve_robot(show.robot)
+        libraries, primitives = self.resolve_libraries(show.libraries)
+        self.check_sequence(show, primitives)
+        self.check_orientation(show.orientation)
+        self.check_cell(show.cell)
+        self.check_outputs(show.outputs)
+        self.check_program(robot, show.outputs)
+        return dataclasses.replace(
+            show, robot=robot, libraries=types.MappingProxyType(libraries),
+            primitives=types.MappingProxyType(primitives), file=str(self.path),
+            lines=types.MappingProxyType(dict(self.lines)))
+
+    def resolve_robot(self, robot: str) -> str:
+        known = registry.names()
+        if robot in known:
+            return robot
+        valid = f"one of {', '.join(known)} or the path of a .urdf/.sdf file"
+        path = (self.folder / robot)
+        if path.suffix.lower() not in (".urdf", ".sdf"):
+            # Case-blind ('ABB_IRB120' is a near miss too); names are case-sensitive.
+            lower = {r.lower(): r for r in known}
+            near = difflib.get_close_matches(robot.lower(), list(lower), n=1, cutoff=0.6)
+            hint = f" (did you mean '{lower[near[0]]}'?)" if near else ""
+            self.error(f"unknown robot{hint}", key="robot", value=robot, valid=valid)
+            return robot
+        if not path.is_file():
+            self.error(f"no such robot model file: {path}", key="robot", value=robot,
+                       valid=valid)
+            return robot
+        return str(path.resolve())
+
+    def resolve_libraries(self, libraries):
+        from planner.primitives import load_library
+
+        resolved, primitives = {}, {}
+        for name, folder in libraries.items():
+            key = f"libraries.{name}"
+            path = (self.folder / folder).resolve()
+            resolved[name] = str(path)
+            if not path.is_dir():
+                self.error(f"no such library folder: {path}", key=key, value=folder,
+                           valid="a folder with a library.json, relative to the show file")
+                continue
+            try:
+                primitives[name] = types.MappingProxyType(load_library(path))
+            except InputError as exc:
+                self.error(f"the library does not load: {exc}", key=key, value=folder)
+        return resolved, primitives
+
+    def check_sequence(self, show: Show, primitives) -> None:
+        names = list(show.libraries)
+        libraries_ok = not self.failed_under("libraries")
+        for i, item in enumerate(show.sequence):
+            key = f"sequence[{i}]"
+            if item is None:
+                continue
+            if self.failed_under(f"{key}.primitive") or self.failed_under(f"{key}.text"):
+                pass
+            elif (item.primitive is None) == (item.text is None):
+                self.error("give exactly one of 'primitive' and 'text'", key=key,
+                           valid="primitive: library/name, or text: \"...\"")
+            elif item.primitive is not None:
+                for extra in ("library", "height", "spacing", "space"):
+                    if f"{key}.{extra}" in self.present:
+                        self.error(f"'{extra}' applies to text items only",
+                                   key=f"{key}.{extra}", value=getattr(item, extra))
+                if libraries_ok:
+                    self.check_primitive(item.primitive, f"{key}.primitive", names,
+                                         primitives)
+            elif libraries_ok:
+                self.check_text(item, key, names, primitives)
+            if item.transition is not None and not self.failed_under(f"{key}.transition"):
+                self.check_transition(item.transition, f"{key}.transition", show.tempo, i)
+
+    def check_primitive(self, ref: str, key: str, names, primitives) -> None:
+        lib, sep, name = ref.partition("/")
+        if not sep or not lib or not name:
+            self.error("must be 'library/name'", key=key, value=ref,
+                       valid="library/name, the library one of " + (", ".join(names)
+                                                                    or "(none defined)"))
+            return
+        if lib not in names:
+            self.error(f"unknown library '{lib}'{hint(lib, names)}", key=key, value=ref,
+                       valid="libraries: " + (", ".join(names) or "(none defined)"))
+            return
+        if lib not in primitives:
+            return   # the library itself failed (reported)
+        if name not in primitives[lib]:
+            available = sorted(primitives[lib])
+            self.error(f"library '{lib}' has no primitive '{name}'"
+                       f"{hint(name, available)}", key=key, value=ref,
+                       valid=listing(available))
+
+    def check_text(self, item, key: str, names, primitives) -> None:
+        if not item.text.strip():
+            self.error("the text is empty", key=f"{key}.text", value=item.text)
+            return
+        lib = item.library
+        if lib is None:
+            if len(names) != 1:
+                self.error("say which letter library writes the text ('library')",
+                           key=f"{key}.text", valid="library: one of " +
+                           (", ".join(names) or "(no libraries defined)"))
+                return
+            lib = names[0]
+        elif lib not in names:
+            self.error(f"unknown library{hint(lib, names)}", key=f"{key}.library",
+                       value=lib, valid=", ".join(names) or "(no libraries defined)")
+            return
+        if lib not in primitives:
+            return
+        missing = sorted({c for c in item.text if not c.isspace() and c not in primitives[lib]})
+        not_letters = sorted({c for c in item.text if c in primitives[lib] and
+                              primitives[lib][c].frame != "writing_plane"})
+        if not_letters:
+            self.error(f"library '{lib}' has {', '.join(map(repr, not_letters))} but not "
+                       "as letters (drawn in the writing plane)", key=f"{key}.text",
+                       value=item.text, valid="primitives with frame 'writing_plane'")
+        if missing:
+            self.error(f"library '{lib}' has no letter for {', '.join(map(repr, missing))}",
+                       key=f"{key}.text", value=item.text,
+                       valid=listing(sorted(primitives[lib])))
+
+    def check_transition(self, tr, key: str, tempo, index: int) -> None:
+        if index == 0:
+            self.error("the first item has no transition into it", key=key)
+            return
+        given = [k for k in ("seconds", "beats", "mode") if getattr(tr, k) is not None]
+        if len(given) != 1:
+            self.error("give exactly one of 'seconds', 'beats' and 'mode'" +
+                       (f" (found {', '.join(given)})" if given else ""), key=key,
+                       valid="{seconds: S} | {beats: B} | {mode: approximated} | "
+                       "{mode: optimized, alpha: A}")
+        if f"{key}.alpha" in self.present and tr.mode != "optimized":
+            self.error("'alpha' applies to mode 'optimized' only", key=f"{key}.alpha",
+                       value=tr.alpha)
+        if tr.beats is not None and tempo is None:
+            self.error("a transition in beats needs the show's 'tempo'", key=f"{key}.beats",
+                       value=tr.beats, valid="tempo: BPM at the top level")
+
+    def check_orientation(self, orientation) -> None:
+        key = "orientation"
+        if self.failed_under(key):
+            return
+        if orientation.mode == "keys":
+            if not orientation.keys:
+                self.error("mode 'keys' needs at least one key orientation",
+                           key=f"{key}.keys" if f"{key}.keys" in self.lines else key)
+            if f"{key}.rpy" in self.present:
+                self.error("'rpy' is the fixed orientation; with mode 'keys' give 'keys' "
+                           "only", key=f"{key}.rpy")
+            times = [k.time for k in orientation.keys]
+            for i in range(1, len(times)):
+                if times[i] <= times[i - 1]:
+                    self.error("key times must increase strictly",
+                               key=f"{key}.keys[{i}].time", value=times[i],
+                               valid=f"> {times[i - 1]:g} s")
+        elif orientation.keys:
+            self.error("key orientations need mode 'keys'", key=f"{key}.keys",
+                       valid="mode: keys, or no keys")
+
+    def check_cell(self, cell) -> None:
+        if self.failed_under("cell"):
+            return
+        names = {}
+        for i, box in enumerate(cell.boxes):
+            if box.name in names or box.name in schema.CONTACT_BODIES:
+                self.error("box names must be unique and differ from " +
+                           ", ".join(schema.CONTACT_BODIES), key=f"cell.boxes[{i}].name",
+                           value=box.name)
+            names[box.name] = i
+        known = list(names) + list(schema.CONTACT_BODIES)
+        for i, (a, b) in enumerate(cell.contact_allowed):
+            for j, body in enumerate((a, b)):
+                if body not in known:
+                    self.error(f"unknown body{hint(body, known)}",
+                               key=f"cell.contact_allowed[{i}][{j}]", value=body,
+                               valid=", ".join(known))
+            if a == b:
+                self.error("a pair names two different bodies",
+                           key=f"cell.contact_allowed[{i}]", value=[a, b])
+
+    def check_outputs(self, outputs) -> None:
+        if outputs.formats is not None and len(set(outputs.formats)) != len(outputs.formats):
+            self.error("a format is listed twice", key="outputs.formats",
+                       value=list(outputs.formats))
+
+    def check_program(self, robot: str, outputs) -> None:
+        """What the export stage would refuse after the solve, said by the check: a
+        program format of another controller, a program name the controller rejects."""
+        from planner.export.controllers import controller_for, format_problems
+
+        for k, message, value, valid in format_problems(robot, outputs.formats):
+            self.error(message, key=f"outputs.formats[{k}]", value=value, valid=valid)
+        found = controller_for(robot)
+        problem = None if found is None or not outputs.program else \
+            found.name_problem(outputs.program)
+        if problem is not None:
+            self.error(problem, key="outputs.program", value=outputs.program,
+                       valid=found.name_rule)
+
+
+__all__ = ["ShowRules"]
