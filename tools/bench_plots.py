@@ -43,8 +43,8 @@ def main():
     q = np.column_stack([np.sin(0.5 * t + j) for j in range(6)])
     qd = np.column_stack([0.5 * np.cos(0.5 * t + j) for j in range(6)])
     tau = 20 * q
-    limits = plots.PlotLimits(lower=-0.9 * np.ones(6), upper=0.9 * np.ones(6),
-                              velocity=0.45 * np.ones(6), torque=25 * np.ones(6))
+    limits = dict(lower=-0.9 * np.ones(6), upper=0.9 * np.ones(6),
+                  velocity=0.45 * np.ones(6), torque=25 * np.ones(6))
 
     class Violation:
         kind, joint, t_peak, value, t_start, t_end = "position", 2, 1.6, 1.0, 1.0, 2.2

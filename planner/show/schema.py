@@ -24,15 +24,22 @@ from typing import Any
 
 import numpy as np
 
+from planner.compose import METHODS
+from planner.compose import TRANSITION_MODES as _COMPOSE_TRANSITION_MODES
+from planner.export.controllers import DATA_FORMATS, PROGRAM_FORMATS
+from planner.mj.optimal_times import METHODS as _MJTO_SOLVERS
 from planner.robots import registry
 
-METHODS = ("assembly", "approximated", "optimized", "mjto")
+#: A show's transitions are computed ('fixed' durations are compose's, not the file's).
+TRANSITION_MODES = tuple(m for m in _COMPOSE_TRANSITION_MODES if m != "fixed")
+#: The MJTO solvers a show may name (mj's, without 'scp').
+MJTO_METHODS = tuple(m for m in _MJTO_SOLVERS if m != "scp")
+
 IK_MODES = ("analytic", "mixed", "rmr")
 BRANCH_RULES = ("offline", "online")
-TRANSITION_MODES = ("approximated", "optimized")
 ORIENTATION_MODES = ("fixed", "keys")
-FORMATS = ("tp", "rapid", "xml", "joints")
-MJTO_METHODS = ("banded", "snopt", "ipopt", "newton")
+#: What the export stage can write (`planner.export.controllers`).
+FORMATS = (*PROGRAM_FORMATS, *DATA_FORMATS)
 #: Names a `cell.contact_allowed` pair may use besides the boxes' names.
 CONTACT_BODIES = ("tool", "sheet", "robot")
 #: A name (library, box, program, label-free identifier).
@@ -245,9 +252,12 @@ class IK:
 
 
 @dataclass(frozen=True, kw_only=True)
-class Limits:
+class UserLimits:
     """Limits the model files do not publish (the joint stage checks them; none when
-    omitted). Per joint, in joint order."""
+    omitted). Per joint, in joint order.
+
+    The show file's ``limits:`` section as written (deg/s², N·m): not a limit model; the
+    build adds these values to the robot's `planner.robots.Limits` (``Limits.of``)."""
 
     acceleration: tuple[float, ...] | None = setting(
         None, doc="joint acceleration limits", unit="deg/s²", low=0.0, high=1e6,
@@ -412,7 +422,7 @@ class Show:
     orientation: Orientation = setting(factory=Orientation,
                                        doc="the tool's orientation along the path")
     ik: IK = setting(factory=IK, doc="inverse kinematics options")
-    limits: Limits = setting(factory=Limits, doc="extra joint limits")
+    limits: UserLimits = setting(factory=UserLimits, doc="extra joint limits")
     cell: Cell = setting(factory=Cell, doc="boxes around the robot, allowed contacts")
     tempo: float | None = setting(None, doc="the show's tempo, for transitions in beats",
                                   unit="bpm", low=1.0, high=1000.0)
@@ -468,7 +478,7 @@ SECTIONS = (
     ("orientation", Orientation),
     ("orientation.keys[]", KeyOrientation),
     ("ik", IK),
-    ("limits", Limits),
+    ("limits", UserLimits),
     ("cell", Cell),
     ("cell.boxes[]", Box),
     ("sequence[]", SequenceItem),

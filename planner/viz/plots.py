@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import io
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,25 +36,6 @@ LIMIT_COLOR = "#555555"
 VIA_COLOR = "#9400d3"
 #: Colours of the position components x, y, z (then matplotlib's cycle).
 AXIS_COLORS = ("#1f77b4", "#ff7f0e", "#17becf")
-
-
-@dataclass(frozen=True)
-class PlotLimits:
-    """Joint limits to draw (each ``None`` when unknown; speeds and torques symmetric).
-
-    Attributes:
-        lower, upper: position limits, shape (n,), rad.
-        velocity: |q̇| limits, shape (n,), rad/s.
-        torque: |τ| limits, shape (n,), N·m.
-
-    `planner.robots.Limits` has these attributes too and can be passed as is; so can a
-    dict with these keys.
-    """
-
-    lower: np.ndarray | None = None
-    upper: np.ndarray | None = None
-    velocity: np.ndarray | None = None
-    torque: np.ndarray | None = None
 
 
 def plot_tcp(path, times, pos, vel, acc, jerk, via_times=None) -> Path:
@@ -152,7 +132,7 @@ def plot_joints(path, times, q, qd, tau, limits, violations: Iterable = ()) -> P
         path: the PNG to write.
         times: shape (N,), s.
         q, qd: shape (N, n); tau: shape (N, n) or ``None`` (not drawn).
-        limits: a `PlotLimits`, a `planner.robots.Limits`, a dict with keys ``lower``,
+        limits: a `planner.robots.Limits`, or a dict with keys ``lower``,
             ``upper``, ``velocity``, ``torque`` (each (n,) or ``None``), or ``None``.
         violations: objects with ``kind`` (``"position"``, ``"velocity"``, ``"torque"``;
             other kinds are counted in the title only), ``joint`` (1-based), ``t_peak``

@@ -4,8 +4,10 @@
 ``trajectory.csv`` (the TCP path, drawn as a line) and ``via_points.csv`` (spheres coloured
 by segment kind) when present, then serves the animation live on localhost or writes a
 static HTML. The optional report keys ``tool`` (``{"length": m, "radius": m}``), ``sheet``
-(``{"X_WS": 4×4, "size": [w, h], "thickness": m}``) and ``boxes`` (``[{"name", "size":
-[x, y, z], "X_WC": 4×4}]``), in metres in the robot base frame, add the pen and the cell.
+(``{"X_BS": 4×4, "size": [w, h], "thickness": m}``: the sheet's pose in the base frame B)
+and ``boxes`` (``[{"name", "size": [x, y, z], "X_BC": 4×4}]``: each box's pose in B), in
+metres, add the pen and the cell. (Folders built before the rename wrote ``X_WS`` and
+``X_WC`` for the same poses in B; they are read too.)
 """
 
 from __future__ import annotations
@@ -81,10 +83,17 @@ def load_build(outputs_dir) -> BuildPreview:
 def _cell(report: dict, source: str):
     from planner.viz.scene import CellBox, Pen, Sheet
 
-    def build(cls, key, value, fields):
+    def build(cls, key, value, fields, renamed=None):
+        """``cls(**value)``; ``renamed``: (report key, its older name, the argument)."""
         if not isinstance(value, dict):
             raise InputError("must be an object", name=key, value=value, source=source)
-        unknown = sorted(set(value) - set(fields))
+        value = dict(value)
+        if renamed is not None:
+            new, old, argument = renamed
+            if new in value or old in value:
+                value[argument] = value.pop(new) if new in value else value.pop(old)
+            fields = (*fields, new)
+        unknown = sorted(set(value) - set(fields) - ({renamed[2]} if renamed else set()))
         if unknown:
             raise InputError("unknown keys", name=key, value=unknown,
                              valid=", ".join(fields), source=source)
@@ -99,11 +108,12 @@ def _cell(report: dict, source: str):
     if report.get("tool") is not None:
         tool = build(Pen, "tool", report["tool"], ("length", "radius"))
     if report.get("sheet") is not None:
-        sheet = build(Sheet, "sheet", report["sheet"], ("X_WS", "size", "thickness"))
+        sheet = build(Sheet, "sheet", report["sheet"], ("size", "thickness"),
+                      ("X_BS", "X_WS", "X_WS"))
     boxes = report.get("boxes") or []
     if not isinstance(boxes, list):
         raise InputError("must be a list", name="boxes", value=boxes, source=source)
-    boxes = tuple(build(CellBox, f"boxes[{i}]", b, ("name", "size", "X_WC"))
+    boxes = tuple(build(CellBox, f"boxes[{i}]", b, ("name", "size"), ("X_BC", "X_WC", "X_WC"))
                   for i, b in enumerate(boxes))
     return tool, sheet, boxes
 

@@ -62,7 +62,7 @@ def test_every_output_is_written(hey):
     assert report["program"]["name"] == "HEY" and report["program"]["zone"] == "CNT100"
     # The keys planner view reads, in B: the pen, the sheet's centre, the table.
     assert report["tool"] == {"length": 0.1, "radius": 0.006}
-    assert_allclose(np.array(report["sheet"]["X_WS"])[:3, 3], [0.45, 0.0, 0.0], atol=1e-12)
+    assert_allclose(np.array(report["sheet"]["X_BS"])[:3, 3], [0.45, 0.0, 0.0], atol=1e-12)
     assert [b["name"] for b in report["boxes"]] == ["table"]
     assert "0.2 kg are in the torques" in report["notes"][0]
     for png in ("tcp.png", "joints.png"):

@@ -99,8 +99,8 @@ def joint_data(n=6):
 
 def test_joints_marks_violations_only_when_there_are(tmp_path):
     t, q, qd, tau = joint_data()
-    limits = plots.PlotLimits(lower=-np.ones(6) * 0.9, upper=np.ones(6) * 0.9,
-                              velocity=np.ones(6) * 0.95, torque=None)
+    limits = dict(lower=-np.ones(6) * 0.9, upper=np.ones(6) * 0.9,
+                  velocity=np.ones(6) * 0.95, torque=None)
     clean = plots.plot_joints(tmp_path / "clean.png", t, q, qd, tau, limits)
     bad = plots.plot_joints(tmp_path / "bad.png", t, q, qd, tau, limits, violations=[
         Violation("position", 2, 0.57, 1.0, 0.3, 0.9), Violation("velocity", 6, 1.3, -0.99),

@@ -79,11 +79,18 @@ def test_the_cell_in_the_report(tmp_path):
     X[:3, 3] = [0.45, 0.0, 0.05]
     make_build(tmp_path, report_extra={
         "tool": {"length": 0.1, "radius": 0.005},
-        "sheet": {"X_WS": X.tolist(), "size": [0.3, 0.2]},
-        "boxes": [{"name": "table", "size": [0.6, 0.8, 0.05], "X_WC": X.tolist()}]})
+        "sheet": {"X_BS": X.tolist(), "size": [0.3, 0.2]},
+        "boxes": [{"name": "table", "size": [0.6, 0.8, 0.05], "X_BC": X.tolist()}]})
     build = load_build(tmp_path)
     assert build.tool.length == 0.1 and build.sheet.size == (0.3, 0.2)
     assert build.boxes[0].name == "table"
+    # Folders built before the rename (X_WS, X_WC for the same poses in B) still load.
+    make_build(tmp_path, report_extra={
+        "sheet": {"X_WS": X.tolist(), "size": [0.3, 0.2]},
+        "boxes": [{"name": "table", "size": [0.6, 0.8, 0.05], "X_WC": X.tolist()}]})
+    old = load_build(tmp_path)
+    assert np.array_equal(old.sheet.X_WS, build.sheet.X_WS)
+    assert np.array_equal(old.boxes[0].X_WC, build.boxes[0].X_WC)
     for extra, match in [({"tool": {"length": 0.1, "colour": "red"}}, "unknown keys"),
                          ({"tool": {"length": -1}}, "positive"),
                          ({"sheet": {"size": [0.3, 0.2]}}, "incomplete"),
