@@ -20,13 +20,13 @@ from pathlib import Path
 from lxml import etree
 
 from planner.errors import InputError
-from planner.robots import registry
 from planner.robots.dh import DHTable
+from planner.robots.registry import MODEL_FILES
 
 NAMESPACE = "urn:planner:robots"
 
 #: The named robots: name → model file (a live view of `planner.robots.registry`).
-BUILTIN_MODELS = registry.MODEL_FILES
+BUILTIN_MODELS = MODEL_FILES
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -13,6 +13,9 @@ import dataclasses
 import difflib
 import types
 
+import numpy as np
+
+from planner._checks import increasing
 from planner.errors import InputError
 from planner.robots import registry
 from planner.show import schema
@@ -176,11 +179,13 @@ class ShowRules:
                 self.error("'rpy' is the fixed orientation; with mode 'keys' give 'keys' "
                            "only", key=f"{key}.rpy")
             times = [k.time for k in orientation.keys]
-            for i in range(1, len(times)):
-                if times[i] <= times[i - 1]:
-                    self.error("key times must increase strictly",
-                               key=f"{key}.keys[{i}].time", value=times[i],
-                               valid=f"> {times[i - 1]:g} s")
+            try:
+                increasing(np.asarray(times, dtype=float), "times")
+            except InputError as exc:
+                i = exc.index
+                self.error("key times must increase strictly",
+                           key=f"{key}.keys[{i}].time", value=times[i],
+                           valid=f"> {times[i - 1]:g} s")
         elif orientation.keys:
             self.error("key orientations need mode 'keys'", key=f"{key}.keys",
                        valid="mode: keys, or no keys")
