@@ -12,7 +12,6 @@ from planner.show import load_show
 from planner.show.schema import (
     IK,
     Cell,
-    Limits,
     Orientation,
     Outputs,
     Place,
@@ -20,6 +19,7 @@ from planner.show.schema import (
     Solve,
     Tool,
     TransitionSpec,
+    UserLimits,
     Workspace,
 )
 
@@ -29,7 +29,7 @@ def test_minimal_show_has_the_schema_defaults(lib_dir):
     assert isinstance(show, Show)
     assert show.robot == "fanuc_lrmate200ic"
     for name, cls in [("workspace", Workspace), ("tool", Tool), ("orientation", Orientation),
-                      ("ik", IK), ("limits", Limits), ("cell", Cell), ("solve", Solve),
+                      ("ik", IK), ("limits", UserLimits), ("cell", Cell), ("solve", Solve),
                       ("outputs", Outputs)]:
         assert getattr(show, name) == cls(), name
     assert show.tempo is None and show.variability is None and show.method == "optimized"
