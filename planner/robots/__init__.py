@@ -85,10 +85,18 @@ def load(name):
     Raises:
         InputError: unknown name, unreadable file, or a model that is not a 6-axis arm.
     """
+    import dataclasses
+
+    from planner.robots import registry
     from planner.robots.model import files as model_files
     from planner.robots.model.robot import Robot
 
-    return Robot.from_file(model_files.resolve(name))
+    robot = Robot.from_file(model_files.resolve(name))
+    entry = registry.find(name)
+    # A registered name names the robot (several names may share a model file).
+    if entry is not None and robot.name != entry.name:
+        robot = dataclasses.replace(robot, name=entry.name)
+    return robot
 
 
 def __getattr__(name):

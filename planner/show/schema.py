@@ -24,15 +24,22 @@ from typing import Any
 
 import numpy as np
 
-#: Built-in robot names (the model files shipped with the planner).
-ROBOTS = ("fanuc_lrmate200ic", "abb_irb120")
-METHODS = ("assembly", "approximated", "optimized", "mjto")
+from planner.compose import METHODS
+from planner.compose import TRANSITION_MODES as _COMPOSE_TRANSITION_MODES
+from planner.export.controllers import DATA_FORMATS, PROGRAM_FORMATS
+from planner.mj.optimal_times import METHODS as _MJTO_SOLVERS
+from planner.robots import pose, registry, rotation_rpy
+
+#: A show's transitions are computed ('fixed' durations are compose's, not the file's).
+TRANSITION_MODES = tuple(m for m in _COMPOSE_TRANSITION_MODES if m != "fixed")
+#: The MJTO solvers a show may name (mj's, without 'scp').
+MJTO_METHODS = tuple(m for m in _MJTO_SOLVERS if m != "scp")
+
 IK_MODES = ("analytic", "mixed", "rmr")
 BRANCH_RULES = ("offline", "online")
-TRANSITION_MODES = ("approximated", "optimized")
 ORIENTATION_MODES = ("fixed", "keys")
-FORMATS = ("tp", "rapid", "xml", "joints")
-MJTO_METHODS = ("banded", "snopt", "ipopt", "newton")
+#: What the export stage can write (`planner.export.controllers`).
+FORMATS = (*PROGRAM_FORMATS, *DATA_FORMATS)
 #: Names a `cell.contact_allowed` pair may use besides the boxes' names.
 CONTACT_BODIES = ("tool", "sheet", "robot")
 #: A name (library, box, program, label-free identifier).
@@ -120,27 +127,6 @@ def spec_of(f) -> Spec:
     return f.metadata["spec"]
 
 
-def _rotation_rpy(rpy_deg) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll) from (roll, pitch, yaw) in degrees (Drake's
-    `RollPitchYaw` convention: extrinsic x, then y, then z)."""
-    r, p, y = np.radians(np.asarray(rpy_deg, dtype=float))
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), \
-        math.cos(y), math.sin(y)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
-
-
-def _pose(xyz, rpy_deg) -> np.ndarray:
-    X = np.eye(4)
-    X[:3, :3] = _rotation_rpy(rpy_deg)
-    X[:3, 3] = xyz
-    X.setflags(write=False)
-    return X
-
-
 _RPY = dict(unit="deg", low=-360.0, high=360.0, length=3)
 #: Angles in the file are (roll, pitch, yaw) in degrees: R = Rz(yaw)·Ry(pitch)·Rx(roll),
 #: rotations about the fixed x, then y, then z axes (Drake's RollPitchYaw).
@@ -177,7 +163,7 @@ class Workspace:
     @property
     def X_BW(self) -> np.ndarray:
         """Pose of W in B, 4×4, metres (read-only)."""
-        return _pose(self.translation, self.rotation)
+        return pose(self.translation, self.rotation, degrees=True)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -197,7 +183,7 @@ class Tool:
     @property
     def X_FT(self) -> np.ndarray:
         """Pose of the TCP in the flange frame, 4×4, metres (read-only)."""
-        return _pose(self.xyz, self.rpy)
+        return pose(self.xyz, self.rpy, degrees=True)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -225,7 +211,7 @@ class Orientation:
     @property
     def R_WT(self) -> np.ndarray:
         """The fixed orientation of T in W, 3×3."""
-        return _rotation_rpy(self.rpy)
+        return rotation_rpy(self.rpy, degrees=True)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -243,9 +229,12 @@ class IK:
 
 
 @dataclass(frozen=True, kw_only=True)
-class Limits:
+class UserLimits:
     """Limits the model files do not publish (the joint stage checks them; none when
-    omitted). Per joint, in joint order."""
+    omitted). Per joint, in joint order.
+
+    The show file's ``limits:`` section as written (deg/s², N·m): not a limit model; the
+    build adds these values to the robot's `planner.robots.Limits` (``Limits.of``)."""
 
     acceleration: tuple[float, ...] | None = setting(
         None, doc="joint acceleration limits", unit="deg/s²", low=0.0, high=1e6,
@@ -300,7 +289,7 @@ class Place:
     @property
     def R_WP(self) -> np.ndarray:
         """The rotation of the primitive's frame P in W, 3×3."""
-        return _rotation_rpy(self.rotation)
+        return rotation_rpy(self.rotation, degrees=True)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -399,7 +388,7 @@ class Outputs:
 class Show:
     """A show file: which robot, which primitives, where, how they join, what to write."""
 
-    robot: str = setting(doc="a built-in robot ('" + "', '".join(ROBOTS) + "') or the "
+    robot: str = setting(doc="a built-in robot ('" + "', '".join(registry.names()) + "') or the "
                          "path of a URDF/SDF model file (relative to the show file)",
                          path=True)
     libraries: Mapping[str, str] = setting(
@@ -410,7 +399,7 @@ class Show:
     orientation: Orientation = setting(factory=Orientation,
                                        doc="the tool's orientation along the path")
     ik: IK = setting(factory=IK, doc="inverse kinematics options")
-    limits: Limits = setting(factory=Limits, doc="extra joint limits")
+    limits: UserLimits = setting(factory=UserLimits, doc="extra joint limits")
     cell: Cell = setting(factory=Cell, doc="boxes around the robot, allowed contacts")
     tempo: float | None = setting(None, doc="the show's tempo, for transitions in beats",
                                   unit="bpm", low=1.0, high=1000.0)
@@ -444,17 +433,17 @@ class Show:
 
     @property
     def program_name(self) -> str:
-        """``outputs.program``, or the show file's name made a valid program name."""
+        """``outputs.program``, or the show file's name made a valid program name for the
+        robot's controller (`planner.export.controllers.program_name`: FANUC TP names
+        have at most 8 characters, RAPID module names 32)."""
         if self.outputs.program:
             return self.outputs.program
-        import re
         from pathlib import Path
 
+        from planner.export.controllers import controller_for, program_name
+
         stem = Path(self.file).stem if self.file else "show"
-        name = re.sub(r"[^A-Za-z0-9_]", "_", stem).upper()
-        # FANUC TP names have at most 8 characters, RAPID module names 36.
-        longest = 8 if self.robot == "fanuc_lrmate200ic" else 36
-        return (name if name[:1].isalpha() else "P" + name)[:longest]
+        return program_name(stem, controller_for(self.robot))
 
 
 #: Sections in the order of the reference, with their key paths.
@@ -466,7 +455,7 @@ SECTIONS = (
     ("orientation", Orientation),
     ("orientation.keys[]", KeyOrientation),
     ("ik", IK),
-    ("limits", Limits),
+    ("limits", UserLimits),
     ("cell", Cell),
     ("cell.boxes[]", Box),
     ("sequence[]", SequenceItem),

@@ -11,9 +11,9 @@ import pytest
 from click.testing import CliRunner
 from numpy.testing import assert_allclose
 
+from planner.build import build_show
 from planner.cli import main
 from planner.show import load_show
-from planner.show.build import build_show
 
 ROOT = Path(__file__).resolve().parents[2]
 HEY = ROOT / "examples" / "hey.yaml"
@@ -143,6 +143,31 @@ def test_rebuilds_are_byte_identical(hey, tmp_path, monkeypatch):
     assert set(timings["stages"]) >= {"compose", "joints", "collisions", "export"}
 
 
+def test_cli_api_and_export_plan_write_the_same_bytes(hey, tmp_path, monkeypatch):
+    """One export path: the CLI's build, the API's build and `export_plan` called on the
+    build's joint trajectory write the same program, joints and XML bytes."""
+    from planner.export import export_plan
+
+    out, result = hey
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", EPOCH)
+    cli_out = tmp_path / "cli"
+    assert run("build", HEY, "--out", cli_out, "-q").exit_code == 0
+    exported = {"HEY.ls", "trajectory.xml", "joints.csv"}
+    for name in exported:
+        assert (cli_out / name).read_bytes() == (out / name).read_bytes(), name
+    show = load_show(HEY)
+    direct = export_plan(result.joints, name=show.program_name, min_step=show.outputs.min_step,
+                         cnt=show.outputs.cnt, joints_step=show.outputs.step)
+    assert set(direct.files) == exported | {"limits.txt"}
+    for name in exported:
+        data = direct.files[name]
+        data = data.encode("utf-8") if isinstance(data, str) else data
+        assert data == (out / name).read_bytes(), name
+    # The build's limits.txt is export_plan's plus the build's notes.
+    assert (out / "limits.txt").read_text(encoding="utf-8").startswith(
+        direct.files["limits.txt"])
+
+
 def test_dates_come_from_the_show_file_without_source_date_epoch(tmp_path, monkeypatch):
     import os
 
@@ -260,8 +285,8 @@ def test_formats_select_the_files(tmp_path):
 
 
 def test_a_stop_midway_leaves_the_previous_program(hey, tmp_path, monkeypatch):
+    from planner.build import stages
     from planner.errors import SolverError
-    from planner.show import stages
 
     out, _ = hey
     copy = tmp_path / "out"
@@ -303,11 +328,11 @@ def test_key_orientations_and_mixed_ik(tmp_path):
     result = build_show(load_show(show), tmp_path / "out", plots=False, preview=False)
     jt = result.joints
     assert jt.ik == "mixed" and jt.rotation_error.max() < 1e-6
-    from planner.show.schema import _rotation_rpy
+    from planner.robots import rotation_rpy
 
     X_BW = load_show(show).workspace.X_BW
-    R_first = X_BW[:3, :3] @ _rotation_rpy([210, 0, 0])
-    R_last = X_BW[:3, :3] @ _rotation_rpy([205, 0, 10])
+    R_first = X_BW[:3, :3] @ rotation_rpy([210, 0, 0], degrees=True)
+    R_last = X_BW[:3, :3] @ rotation_rpy([205, 0, 10], degrees=True)
     assert_allclose(jt.X_BT[0, :3, :3], R_first, atol=1e-9)
     assert_allclose(jt.X_BT[-1, :3, :3], R_last, atol=1e-9)
 
@@ -334,9 +359,8 @@ def test_rmr_mode_is_mixed_ik_with_rmr_everywhere(tmp_path):
 
 def test_the_export_stage_refuses_a_plan_past_a_limit_by_itself(tmp_path):
     """Even if an earlier stage let it through, no program is formatted past a limit."""
+    from planner.build import BuildContext, stages
     from planner.errors import LimitError
-    from planner.show import stages
-    from planner.show.build import BuildContext
 
     show = load_show(HEY)
     base = build_show(show, tmp_path / "base", stages=())
@@ -362,9 +386,9 @@ def test_the_export_stage_refuses_a_plan_past_a_limit_by_itself(tmp_path):
 def test_a_flat_ended_pen_would_cut_into_the_table(tmp_path, monkeypatch):
     """The tilted pen's tip model matters: a flat-ended cylinder of the same radius dips
     r·sin 30° = 3 mm below the tip, through the 1 mm sheet into the table."""
-    from planner.show import stages
+    from planner.build import stages
 
-    monkeypatch.setattr(stages, "PEN_TIP", 0.0)
+    monkeypatch.setattr(stages.collisions, "PEN_TIP", 0.0)
     result = run("build", HEY, "--out", tmp_path / "out", "--no-plots", "--no-preview")
     assert result.exit_code == 1 and "collision: pen and table" in result.output
 
@@ -417,9 +441,10 @@ def test_collisions_checked_in_parts_equal_one_check(hey, monkeypatch):
     report of one check."""
     from types import SimpleNamespace
 
+    from planner.build import stages
+    from planner.export import subsample
     from planner.robots.cell.collision import check_collisions
     from planner.robots.cell.scene import build_scene
-    from planner.show import stages
 
     out, result = hey
     show = load_show(HEY)
@@ -427,11 +452,11 @@ def test_collisions_checked_in_parts_equal_one_check(hey, monkeypatch):
     scene = build_scene(show.robot, tool=pen, sheet=sheet, boxes=boxes)
     allowed = stages.allowed_pairs(show, scene)
     jt = result.joints
-    idx = stages.subsample(jt.times, 0.01)
+    idx = subsample(jt.times, 0.01)
     messages = []
-    monkeypatch.setattr(stages, "_COLLISION_PART", 50)
+    monkeypatch.setattr(stages.collisions, "_COLLISION_PART", 50)
     ctx = SimpleNamespace(progress=messages.append)
-    parts = stages._check_in_parts(ctx, scene, jt.times[idx], jt.q[idx], allowed,
+    parts = stages.collisions._check_in_parts(ctx, scene, jt.times[idx], jt.q[idx], allowed,
                                    check_collisions)
     whole = check_collisions(scene, jt.times[idx], jt.q[idx], allowed=allowed)
     assert len(messages) == 4 and messages[-1].startswith("  collisions: 100 %")

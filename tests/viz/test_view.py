@@ -84,6 +84,13 @@ def test_the_cell_in_the_report(tmp_path):
     build = load_build(tmp_path)
     assert build.tool.length == 0.1 and build.sheet.size == (0.3, 0.2)
     assert build.boxes[0].name == "table"
+    # Folders built before the rename (X_WS, X_WC for the same poses in B) still load.
+    make_build(tmp_path, report_extra={
+        "sheet": {"X_WS": X.tolist(), "size": [0.3, 0.2]},
+        "boxes": [{"name": "table", "size": [0.6, 0.8, 0.05], "X_WC": X.tolist()}]})
+    old = load_build(tmp_path)
+    assert np.array_equal(old.sheet.X_BS, build.sheet.X_BS)
+    assert np.array_equal(old.boxes[0].X_BC, build.boxes[0].X_BC)
     for extra, match in [({"tool": {"length": 0.1, "colour": "red"}}, "unknown keys"),
                          ({"tool": {"length": -1}}, "positive"),
                          ({"sheet": {"size": [0.3, 0.2]}}, "incomplete"),

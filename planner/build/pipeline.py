@@ -4,7 +4,7 @@
 composes the show's items with `planner.compose` in the workspace frame W, time-scales it
 by ``speed`` (§4.5: exact), expresses it in the robot's base frame B (p_B = X_BW·p_W;
 velocities, accelerations and jerks turn by R_BW) and runs the stages of
-`planner.show.stages`: joints and limits, collisions, export, plots, preview. It writes:
+`planner.build.stages`: joints and limits, collisions, export, plots, preview. It writes:
 
 - ``trajectory.csv``: ``t,x,y,z,vx,vy,vz,ax,ay,az,jx,jy,jz`` every ``outputs.step`` s
   (s, m, m/s, m/s², m/s³), the TCP in B;
@@ -38,8 +38,11 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.build import stages
+from planner.build.context import BuildContext, Stage, show_timestamp, transform_trajectory
 from planner.errors import InputError
-from planner.show.schema import Show
+from planner.robots import registry
+from planner.show import Show
 
 TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "jx", "jy",
                       "jz")
@@ -54,74 +57,9 @@ DIGITS = 12
 TIMINGS_FILE = "timings.json"
 
 
-@dataclass
-class BuildContext:
-    """What a build stage sees and adds to.
-
-    Attributes:
-        show: the `Show`.
-        composition: the composed, time-scaled `planner.compose.Composition` (in W); a
-            stage may replace it (``--fit-limits`` slows it down).
-        X_BW: pose of W in B, 4×4, m.
-        speed: the time-scale factor applied (2 = twice as fast).
-        files: file name → contents (str or bytes) to write into the build folder.
-        report: the report.json dictionary (no wall times).
-        stages: names of the stages done so far.
-        progress: ``progress(message)``, or ``None``.
-        out: the build folder; refused_folder: where a refused build's limit report goes.
-        fit_limits, plots, preview: the build's options.
-        timestamp: the programs' date when ``SOURCE_DATE_EPOCH`` is unset (s since epoch).
-        compared: with ``--compare``, method → its composition (time-scaled, in W).
-        timings: wall times (s) for timings.json.
-        robot, limits, joints, collisions: left by the stages (the `Robot` with the
-            show's TCP, the `Limits` checked, the `JointTrajectory`, the
-            `CollisionReport`).
-    """
-
-    show: Show
-    composition: object
-    X_BW: np.ndarray
-    speed: float
-    files: dict = field(default_factory=dict)
-    report: dict = field(default_factory=dict)
-    stages: list = field(default_factory=list)
-    progress: Callable[[str], None] | None = None
-    out: Path | None = None
-    fit_limits: bool = False
-    plots: bool = True
-    preview: bool = True
-    timestamp: float | None = None
-    compared: dict = field(default_factory=dict)
-    timings: dict = field(default_factory=dict)
-    robot: object = None
-    limits: object = None
-    joints: object = None
-    collisions: object = None
-    limit_text_extra: str | None = None
-
-    @property
-    def refused_folder(self) -> Path:
-        """``<out>.refused``: the limit report of a refused build (a diagnostic)."""
-        out = Path(self.out if self.out is not None else "build")
-        return out.parent / f"{out.name}.refused"
-
-    def transform(self, trajectory):
-        """A trajectory in W expressed in B (`transform_trajectory`)."""
-        return transform_trajectory(trajectory, self.X_BW)
-
-    def position_in_base(self):
-        """The TCP trajectory in B (`planner.mj.Trajectory`, m, from 0 s)."""
-        return transform_trajectory(self.composition.trajectory, self.X_BW)
-
-
-#: A stage: takes the context, adds files and report entries, appends its name.
-Stage = Callable[[BuildContext], None]
-
-
 def default_stages(*, plots: bool = True, preview: bool = True) -> tuple[Stage, ...]:
     """joints, collisions, export, then plots and preview unless switched off."""
-    from planner.show import stages as s
-
+    s = stages
     out = [s.joint_stage, s.collision_stage, s.export_stage]
     if plots:
         out.append(s.plots_stage)
@@ -222,10 +160,9 @@ def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
             stage failed (nothing is written into ``out``).
     """
     from planner.compose import METHODS
+    from planner.show import ShowFileErrors
     from planner.show.check import check_items
     from planner.show.items import compose_show, show_items
-    from planner.show.loader import ShowFileErrors
-    from planner.show.stages import show_timestamp
 
     began = time.perf_counter()
     out = Path(out)
@@ -312,17 +249,6 @@ def build_show(show: Show, out, *, compare: bool = False, speed: float = 1.0,
 
 
 # ------------------------------------------------------------------------------ outputs
-def transform_trajectory(trajectory, X_BW):
-    """``trajectory`` (3-D, in W) expressed in B: p_B = R_BW·p_W + p_BW, each derivative
-    turned by R_BW (the coefficients of a piecewise polynomial transform alike)."""
-    from planner.mj import Trajectory
-
-    R = np.asarray(X_BW)[:3, :3]
-    c = trajectory.coefficients @ R.T
-    c[:, 0, :] += np.asarray(X_BW)[:3, 3]
-    return Trajectory(trajectory.breaks, c)
-
-
 def trajectory_csv(composition, X_BW, step: float) -> str:
     """trajectory.csv's text: the TCP in B sampled every ``step`` s with velocity,
     acceleration and jerk."""
@@ -408,7 +334,7 @@ def _check_out(out: Path, show: Show, force: bool) -> None:
     target = out.resolve()
     inputs = [Path(show.file).resolve()] if show.file else []
     inputs += [Path(p) for p in show.libraries.values()]
-    if show.robot not in ("fanuc_lrmate200ic", "abb_irb120"):
+    if registry.find(show.robot) is None:
         inputs.append(Path(show.robot))
     for path in inputs:
         if path == target or target in path.parents or path in target.parents:
@@ -425,6 +351,6 @@ def _check_out(out: Path, show: Show, force: bool) -> None:
                          name="--out", value=str(out))
 
 
-__all__ = ["TIMINGS_FILE", "BuildContext", "BuildResult", "Stage", "TRAJECTORY_COLUMNS",
-           "VIA_COLUMNS", "build_show", "default_stages", "transform_trajectory",
-           "trajectory_csv", "via_points_csv"]
+__all__ = ["TIMINGS_FILE", "TRAJECTORY_COLUMNS", "VIA_COLUMNS", "BuildContext", "BuildResult",
+           "Stage", "build_show", "default_stages", "transform_trajectory", "trajectory_csv",
+           "via_points_csv"]
