@@ -83,24 +83,10 @@ def replace_in(text: str) -> str:
 
 
 def main(argv: list[str]) -> int:
-    readme = ROOT / "README.md"
-    text = readme.read_text(encoding="utf-8")
-    new = replace_in(text)
-    if "--check" in argv:
-        if new != text:
-            print("README.md's numerical guarantees are out of date: run "
-                  "python tools/gen_tolerance_docs.py")
-            return 1
-        print("README.md's numerical guarantees are up to date")
-        return 0
-    if new != text:
-        tmp = readme.with_suffix(".md.tmp")
-        tmp.write_text(new, encoding="utf-8")
-        tmp.replace(readme)
-        print("updated README.md's numerical guarantees")
-    else:
-        print("README.md's numerical guarantees were up to date")
-    return 0
+    sys.path.insert(0, str(ROOT / "tools"))
+    from _readme import update
+
+    return update(replace_in, "numerical-guarantees table", "gen_tolerance_docs.py", argv)
 
 
 if __name__ == "__main__":
