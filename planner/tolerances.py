@@ -14,7 +14,7 @@ relative to the scale of the quantity unless stated. Angles in radians, lengths 
 MJTF_MATCHES_SCIPY = 1e-10
 
 #: MJTF (banded) against exact rational arithmetic over every accepted neighbouring-
-#: duration ratio (≥ `planner.mj.fixed_times.MIN_DURATION_RATIO`): via-point velocities
+#: duration ratio (≥ `planner.mj.banded.MIN_DURATION_RATIO`): via-point velocities
 #: and accelerations relative to their largest value, and J* relative.
 MJTF_EXACT_STATES = 1e-7
 MJTF_EXACT_COST = 1e-10

@@ -2,7 +2,7 @@
 exact gradient with respect to the transition durations.
 
 The states z_i = (p_i, v_i, a_i) at the via points solve H(h) u = r(h) (u: the interior
-velocities and accelerations; H banded, see `planner.mj.fixed_times`). The criterion
+velocities and accelerations; H banded, see `planner.mj.banded`). The criterion
 
     Φ(τ) = Σ_k α_k J_V,k + (1 − α_k) τ_k                                (Eq. 4.2)
     J_V,k = ½ ∫_seg |ẋ − v̄_k|² dt / |v̄_k|²                             (Eq. 4.1)
@@ -23,11 +23,11 @@ import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve, cho_solve_banded, cholesky_banded
 
 from planner.errors import SolverError
-from planner.mj import _basis
-from planner.mj.fixed_times import hard_system
+from planner.mj import basis
+from planner.mj.banded import hard_system
 
-_K = _basis.K
-_POW = _basis.STATE_POWER.astype(float)
+_K = basis.K
+_POW = basis.STATE_POWER.astype(float)
 
 
 def _velocity_gram() -> np.ndarray:
@@ -39,7 +39,7 @@ def _velocity_gram() -> np.ndarray:
 
 
 #: ½∫₀¹|x'(s)|² ds = ½ yᵀ M y for the normalized quintic with end state y.
-M_VELOCITY = _basis.HERMITE.T @ _velocity_gram() @ _basis.HERMITE
+M_VELOCITY = basis.HERMITE.T @ _velocity_gram() @ basis.HERMITE
 #: M ∘ (e_a + e_b − 1): for ∂/∂h of h⁻¹ yᵀMy at fixed physical states.
 _M_DH = M_VELOCITY * (_POW[:, None] + _POW[None, :] - 1.0)
 

@@ -65,7 +65,7 @@ from planner.compose.items import Item, Transition, Variability
 from planner.errors import InputError, SolverError
 from planner.mj import mjtf, mjto, point_to_point
 from planner.mj._validate import boundary
-from planner.mj.fixed_times import trajectory_from_states
+from planner.mj.banded import trajectory_from_states
 from planner.mj.trajectory import Trajectory
 from planner.primitives.primitive import FRAME_WRITING
 

@@ -27,8 +27,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg.lapack import dpbsv
 
-from planner.mj import _basis
-from planner.mj.fixed_times import hard_system, normalized_states, solve_states
+from planner.mj import basis
+from planner.mj.banded import hard_system, normalized_states, solve_states
 
 #: Indices of (v, a) at the start and at the end of a segment in its 6-state order.
 _START, _END = (1, 2), (4, 5)
@@ -155,7 +155,7 @@ class JointSystem:
         m = h.size
         values = np.empty(10 * m + 4 * m * d)
         for i, (a, b) in enumerate(pairs):
-            values[i * m:(i + 1) * m] = _basis.K[a, b] * powers[int(_basis.EXPONENT[a, b])]
+            values[i * m:(i + 1) * m] = basis.K[a, b] * powers[int(basis.EXPONENT[a, b])]
         values[10 * m:] = (point.mixed[list(_START + _END)] * q[None, :, None]).ravel()
         self.ab = np.bincount(target, weights=values[source],
                               minlength=(bw + 1) * size).reshape(bw + 1, size)

@@ -33,8 +33,8 @@ from scipy.linalg import solveh_banded
 
 from planner._checks import float_array
 from planner.errors import InputError, SolverError
-from planner.mj import _basis, _structured, _validate
-from planner.mj.fixed_times import (
+from planner.mj import _structured, _validate, basis
+from planner.mj.banded import (
     banded_subset,
     normalized_states,
     solve_states,
@@ -126,10 +126,10 @@ class MjtoInfo:
 
 # ---------------------------------------------------------------------- J*(h)
 #: Jerk rows of HERMITE (c3, c4, c5 from y), and the same applied to e∘y and e(e−1)∘y.
-_JERK_ROWS = _basis.HERMITE[3:]
-_JERK_ROWS_E = _JERK_ROWS * _basis.STATE_POWER
-_JERK_ROWS_E2 = _JERK_ROWS * _basis.STATE_POWER * (_basis.STATE_POWER - 1)
-_JERK_GRAM = _basis.G5[3:, 3:]
+_JERK_ROWS = basis.HERMITE[3:]
+_JERK_ROWS_E = _JERK_ROWS * basis.STATE_POWER
+_JERK_ROWS_E2 = _JERK_ROWS * basis.STATE_POWER * (basis.STATE_POWER - 1)
+_JERK_GRAM = basis.G5[3:, 3:]
 
 
 def segment_cost_terms(h: np.ndarray, y: np.ndarray, order: int = 1):
@@ -292,7 +292,7 @@ def _optimal_cost(h, points, start, end, derivatives=1):
 
 #: `mixed_terms` = (_MIXED_C·c + _MIXED_C1·c¹) scaled by powers of h: HERMITEᵀ G over the
 #: jerk rows, with the (e_j − 5) factor folded in.
-_MIXED_C = (_basis.STATE_POWER - 5.0)[:, None] * (_JERK_ROWS.T @ _JERK_GRAM)
+_MIXED_C = (basis.STATE_POWER - 5.0)[:, None] * (_JERK_ROWS.T @ _JERK_GRAM)
 _MIXED_C1 = _JERK_ROWS.T @ _JERK_GRAM
 
 
@@ -301,7 +301,7 @@ def mixed_terms(h: np.ndarray, y: np.ndarray) -> np.ndarray:
 
     ∂J_i'/∂z_j = h^(e_j − 6) HERMITE[:, j]ᵀ ((e_j − 5) G c + G c¹) over the jerk rows.
     """
-    e = _basis.STATE_POWER.astype(float)
+    e = basis.STATE_POWER.astype(float)
     flat = y.reshape(6, -1)
     c = _JERK_ROWS @ flat  # the jerk coefficients first, as in `segment_cost_terms`
     c1 = _JERK_ROWS_E @ flat
@@ -737,7 +737,7 @@ def point_to_point_1d(v0, a0, vf, af, tau):
     """The normalized quintic from 0 to 1 on τ ∈ [0, 1] with end velocities and
     accelerations (in normalized units), evaluated at τ."""
     y = np.array([0.0, v0, a0, 1.0, vf, af])
-    c = _basis.HERMITE @ y
+    c = basis.HERMITE @ y
     return np.polyval(c[::-1], tau)
 
 

@@ -7,7 +7,7 @@ import numpy as np
 from planner._checks import float_array
 from planner.errors import InputError
 from planner.mj import _validate
-from planner.mj.fixed_times import trajectory_from_states
+from planner.mj.banded import trajectory_from_states
 from planner.mj.trajectory import Trajectory
 
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import InfeasibleError, InputError, SolverError
-from planner.mj import _basis, _validate
+from planner.mj import _validate, basis
 from planner.mj.trajectory import Trajectory
 
 #: Largest primal residual (normalized units) accepted from OSQP: above it, polishing failed.
@@ -72,7 +72,7 @@ class QpInfo:
 def _row(order: int, s: float) -> np.ndarray:
     """Row r with r·c = dʳx/dsʳ at s for normalized coefficients c (length 6)."""
     powers = np.arange(6)
-    dmat = _basis.derivative_matrix(5, order)
+    dmat = basis.derivative_matrix(5, order)
     return (s ** powers) @ dmat
 
 
@@ -101,7 +101,7 @@ def build_mjtf_program(
     prog = MathematicalProgram()
     c = prog.NewContinuousVariables(m * 6 * d, "c").reshape(m, 6, d)
     eye = np.eye(d)
-    gram = np.kron(_basis.G5, eye)
+    gram = np.kron(basis.G5, eye)
     for i in range(m):
         binding = prog.AddQuadraticCost(gram / h[i] ** 5, np.zeros(6 * d), c[i].ravel(),
                                         is_convex=True)
@@ -294,7 +294,7 @@ def mjtf_program(times, points, start, end, *, weights=None, solver="clarabel",
 def _exceeded_bounds(times, points, start, end, weights, velocity_bounds,
                      acceleration_bounds, sample_times, most: int = 5) -> list:
     """Where the unbounded (banded) solution breaks the bounds: the likely culprits."""
-    from planner.mj.fixed_times import solve_states, trajectory_from_states
+    from planner.mj.banded import solve_states, trajectory_from_states
 
     t = np.asarray(times, dtype=float)
     pts = np.asarray(points, dtype=float)

@@ -19,7 +19,7 @@ import numpy as np
 
 from planner._checks import finite, float_array, positive, real
 from planner.errors import InputError
-from planner.mj import _basis
+from planner.mj import basis
 
 #: Most samples `Trajectory.sample` returns (per derivative order): a step so small that
 #: it needs more is a mistake (1e-9 s over 10 s would need 10¹⁰ samples, tens of GB).
@@ -152,7 +152,7 @@ class Trajectory:
             derivative = int(derivative)
             coeffs = gathered
             if derivative:
-                dmat = _basis.derivative_matrix(self.degree, derivative)
+                dmat = basis.derivative_matrix(self.degree, derivative)
                 coeffs = np.einsum("jk,tkd->tjd", dmat, gathered)
             # Horner in s.
             value = coeffs[:, -1, :].copy()
@@ -195,7 +195,7 @@ class Trajectory:
 
     def segment_jerk_costs(self) -> np.ndarray:
         """½ ∫ ‖x⃛‖² over each segment, shape (n-1,)."""
-        g = _basis.jerk_gram(self.degree)
+        g = basis.jerk_gram(self.degree)
         quad = np.einsum("ijd,jk,ikd->i", self.coefficients, g, self.coefficients)
         return 0.5 * quad / self.durations**5
 

@@ -38,10 +38,10 @@ and acceleration (for recordings cut at rest). Either way the via points include
 end samples, and the error guarantee is measured against every sample.
 
 Cost per solve: the samples keep their segment and their six Hermite basis weights
-(`planner.mj._basis.HERMITE` in the local time of their segment); inserting, moving or
+(`planner.mj.basis.HERMITE` in the local time of their segment); inserting, moving or
 removing a via point (found by bisection in the sorted via indices) recomputes only the
 weights of the samples of the segments it touches. The MJTF solve is the O(n) banded
-Cholesky of `planner.mj.fixed_times`; evaluating the reproduction is one gather and a
+Cholesky of `planner.mj.banded`; evaluating the reproduction is one gather and a
 6-term sum per sample. Pure numerics: no file I/O.
 
 Units: times in seconds, positions in metres, errors in metres (Euclidean distances).
@@ -58,8 +58,8 @@ import numpy as np
 
 from planner._checks import finite, float_array
 from planner.errors import InputError, SolverError
-from planner.mj import _basis
-from planner.mj.fixed_times import _solve_hard
+from planner.mj import basis
+from planner.mj.banded import solve_hard
 from planner.primitives.primitive import Primitive, Source, _valid_name
 
 #: Smallest default tolerance on the max error, metres.
@@ -344,7 +344,7 @@ class _Fitter:
         t0, t1 = self.t[i0], self.t[i1]
         s = (self.t[lo:hi] - t0) / (t1 - t0)
         powers = s[:, None] ** np.arange(6)[None, :]
-        self.basis[lo:hi] = powers @ _basis.HERMITE
+        self.basis[lo:hi] = powers @ basis.HERMITE
 
     def insert(self, j: int) -> int:
         """Makes sample j (not a via point yet) a via point; returns its position k in
@@ -393,9 +393,9 @@ class _Fitter:
         points = self.x[via]
         if self.fit_ends:
             points = np.hstack([points, np.zeros((via.size, 4))])
-            y = _states(h, _solve_hard(h, points, _UNIT_START, _UNIT_END))  # d = 7
+            y = _states(h, solve_hard(h, points, _UNIT_START, _UNIT_END))  # d = 7
         else:
-            y = _states(h, _solve_hard(h, points, self.start, self.end))    # d = 3
+            y = _states(h, solve_hard(h, points, self.start, self.end))    # d = 3
         rep = np.einsum("nc,ncd->nd", self.basis, y[self.seg])
         if self.fit_ends:
             base, response = rep[:, :3], rep[:, 3:]
@@ -420,7 +420,7 @@ class _Fitter:
             return self.solve()[lo:hi]
         via = np.asarray(self.via)
         h = np.diff(self.t[via])
-        y = _states(h, _solve_hard(h, self.x[via], self.start, self.end))
+        y = _states(h, solve_hard(h, self.x[via], self.start, self.end))
         rep = np.einsum("nc,ncd->nd", self.basis[lo:hi], y[self.seg[lo:hi]])
         return _distances(rep, self.x[lo:hi])
 

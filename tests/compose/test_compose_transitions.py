@@ -11,7 +11,7 @@ from planner.compose import METHODS, Item, Placement, Transition, compose
 from planner.compose._solve import Factored, transition_criterion
 from planner.errors import InputError
 from planner.mj import mjtf
-from planner.mj.fixed_times import solve_states
+from planner.mj.banded import solve_states
 
 
 def random_problem(rng, n=30):

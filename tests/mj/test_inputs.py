@@ -173,7 +173,7 @@ def test_coincident_points_mjto_default_guess_falls_back_to_uniform():
 def test_extreme_neighbouring_duration_ratio_is_refused():
     """Below MIN_DURATION_RATIO the banded solve would return meaningless states
     (tests/test_numerics.py measures the loss), so mjtf says so instead."""
-    from planner.mj.fixed_times import MIN_DURATION_RATIO
+    from planner.mj.banded import MIN_DURATION_RATIO
 
     times = [0.0, 1.0, 1.0 + 0.1 * MIN_DURATION_RATIO, 2.0]
     with pytest.raises(InputError, match=r"times\[1\]: segments 0 and 1 last 1 s"):

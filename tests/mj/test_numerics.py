@@ -10,7 +10,7 @@ from scipy.interpolate import make_interp_spline
 
 from planner.errors import InputError
 from planner.mj import mjtf, mjto
-from planner.mj.fixed_times import MIN_DURATION_RATIO
+from planner.mj.banded import MIN_DURATION_RATIO
 from planner.tolerances import MJTF_EXACT_COST, MJTF_EXACT_STATES
 
 REST_3D = ([(1, np.zeros(3)), (2, np.zeros(3))], [(1, np.zeros(3)), (2, np.zeros(3))])

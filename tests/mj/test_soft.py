@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from planner.mj import mjtf
-from planner.mj.fixed_times import solve_states, trajectory_from_states
+from planner.mj.banded import solve_states, trajectory_from_states
 
 SOLVERS = ["banded", "clarabel", "osqp"]
 
