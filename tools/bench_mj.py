@@ -25,7 +25,8 @@ from _timing import best_time
 from scipy.interpolate import make_interp_spline
 
 from planner.mj import mjtf, mjto, point_to_point
-from planner.mj.optimal_times import _Problem, _solve_scp, initial_guesses
+from planner.mj.optimal_times import scp
+from planner.mj.optimal_times.strategy import Problem, initial_guesses
 
 
 def interleaved(funcs, repeat: int):
@@ -113,7 +114,7 @@ def bench_mjto(rng, scp_budget: float):
                 except Exception as exc:  # noqa: BLE001 - report, don't stop the benchmark
                     row[method], costs[method] = np.nan, np.nan
                     print(f"   {method} failed at n={n} ({case}): {str(exc)[:80]}")
-            problem = _Problem(pts, zero, zero, duration, duration / (n - 1) * 1e-3)
+            problem = Problem(pts, zero, zero, duration, duration / (n - 1) * 1e-3)
             h0 = min(initial_guesses(problem), key=lambda g: g[2])[1]  # mjto's start
             began = time.perf_counter()
             scp_cost, capped = _scp_with_budget(problem, h0, scp_budget)
@@ -132,7 +133,7 @@ def _scp_with_budget(problem, h0, budget):
     began = time.perf_counter()
     h = h0
     while True:
-        out = _solve_scp(problem, h, 1e-9, 20)
+        out = scp.solve(problem, h, 1e-9, 20)
         h = out.h
         if out.success:
             return out.history[-1], False

@@ -76,16 +76,17 @@ def timed(func, repeat):
 def run_scp(points, duration, start, end, budget):
     """The seed's alternation from mjto's own start, in chunks until it converges or the
     time budget (s) is spent: (seconds, cost, converged)."""
-    from planner.mj.optimal_times import _Problem, _solve_scp, initial_guesses
+    from planner.mj.optimal_times import scp
+    from planner.mj.optimal_times.strategy import Problem, initial_guesses
 
     d = points.shape[1]
     rest = (np.zeros(d), np.zeros(d))
-    problem = _Problem(points, start or rest, end or rest, duration,
+    problem = Problem(points, start or rest, end or rest, duration,
                        duration / (points.shape[0] - 1) * 1e-3)
     began, cpu = time.perf_counter(), time.process_time()
     h = min(initial_guesses(problem), key=lambda g: g[2])[1]
     while True:
-        out = _solve_scp(problem, h, 1e-9, 20)
+        out = scp.solve(problem, h, 1e-9, 20)
         h = out.h
         elapsed = time.perf_counter() - began
         if out.success or elapsed > budget:

@@ -14,19 +14,20 @@ Public API:
     blend_constant, blend_linear           the blending baselines of §3.6
     Trajectory, concatenate, refine        piecewise polynomials in normalized local time
 
+Modules: ``basis`` (constant matrices of the quintic), ``banded`` (the banded MJTF engine
+that compose and primitives share), ``fixed_times`` (MJTF), ``cost`` (J*(h) and its
+derivatives), ``optimal_times`` (MJTO: ``strategy``, ``structured``, ``nlp``, ``newton``,
+``scp``), ``qp`` (MJTF with bounds as a MathematicalProgram), ``trajectory``, ``p2p``,
+``blending``.
+
 pydrake is imported only when a MathematicalProgram is built (``mjtf(..., solver=
 "clarabel")``, ``mjto``) or a trajectory is converted (`Trajectory.to_drake`).
 """
 
 from planner.mj.blending import blend_constant, blend_linear
+from planner.mj.cost import hessian_product, optimal_cost
 from planner.mj.fixed_times import MjtfInfo, chord_times, mjtf
-from planner.mj.optimal_times import (
-    MjtoInfo,
-    MjtoStallWarning,
-    hessian_product,
-    mjto,
-    optimal_cost,
-)
+from planner.mj.optimal_times import MjtoInfo, MjtoStallWarning, mjto
 from planner.mj.p2p import point_to_point
 from planner.mj.trajectory import Trajectory, concatenate, refine
 

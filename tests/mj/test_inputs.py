@@ -158,10 +158,10 @@ def test_coincident_points_mjto_default_guess_falls_back_to_uniform():
     """chord_times refuses coincident consecutive points; mjto's guesses then leave the
     chord out (uniform and the time law remain), and it solves (see test_mjto for what
     the solution is)."""
-    from planner.mj.optimal_times import _Problem, initial_guesses
+    from planner.mj.optimal_times.strategy import Problem, initial_guesses
 
     traj = mjto(REPEAT, 2.0, starts="all")
-    problem = _Problem(np.asarray(REPEAT, float), (np.zeros(2),) * 2, (np.zeros(2),) * 2,
+    problem = Problem(np.asarray(REPEAT, float), (np.zeros(2),) * 2, (np.zeros(2),) * 2,
                        2.0, 1e-3 * 2.0 / 3)
     assert [g[0] for g in initial_guesses(problem)] == ["uniform", "time law"]
     assert set(traj.info.starts) == {"uniform", "time law"}

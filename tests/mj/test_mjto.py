@@ -448,7 +448,7 @@ def test_blas_runs_on_one_thread_inside_mjto(monkeypatch):
     instead of 0.18 ms; inside mjto BLAS is pinned to one thread."""
     from threadpoolctl import threadpool_info
 
-    import planner.mj.optimal_times as ot
+    import planner.mj.optimal_times.newton as newton
 
     seen = []
     original = np.linalg.eigh
@@ -458,7 +458,7 @@ def test_blas_runs_on_one_thread_inside_mjto(monkeypatch):
                         if p["user_api"] == "blas"))
         return original(a)
 
-    monkeypatch.setattr(ot.np.linalg, "eigh", spy)
+    monkeypatch.setattr(newton.np.linalg, "eigh", spy)
     mjto(np.random.default_rng(1).normal(size=(8, 3)), 1.0, method="newton")
     assert seen and set(seen) == {1}
 

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from planner.mj import _structured, chord_times, mjto, point_to_point
-from planner.mj.optimal_times import _Problem, initial_guesses
+from planner.mj import chord_times, mjto, point_to_point
+from planner.mj.optimal_times import structured
+from planner.mj.optimal_times.strategy import Problem, initial_guesses
 
 #: Planted moving ends, n = 50: from chord times alone the banded descent stops at a
 #: strict local minimum 44× above the optimum (test_mjto.py lists seeds 28, 29, 31).
@@ -34,7 +35,7 @@ def planted(rng, n, duration=2.0):
 
 def _problem(points, duration, start, end):
     m = points.shape[0] - 1
-    return _Problem(points - points[0], start, end, duration, duration / m * 1e-3)
+    return Problem(points - points[0], start, end, duration, duration / m * 1e-3)
 
 
 def _moving_walk(seed, n):
@@ -50,18 +51,18 @@ def test_a_start_that_joins_an_optimum_ends_where_its_full_descent_ends():
     within JOIN_DURATION of where its own full descent ends."""
     problem = _moving_walk(1, 200)
     guesses = {name: h for name, h, _ in initial_guesses(problem)}
-    first = _structured.solve(problem, guesses["uniform"], 1e-9, 2000)
-    alone = _structured.solve(problem, guesses["chord"], 1e-9, 2000)
+    first = structured.solve(problem, guesses["uniform"], 1e-9, 2000)
+    alone = structured.solve(problem, guesses["chord"], 1e-9, 2000)
     assert first.converged and alone.converged
     c_first = problem.cost(first.h, derivatives=0)
     assert_allclose(problem.cost(alone.h, derivatives=0), c_first, rtol=1e-12)
-    joined = _structured.solve(problem, guesses["chord"], 1e-9, 2000,
+    joined = structured.solve(problem, guesses["chord"], 1e-9, 2000,
                                known=[(first.h, c_first)])
     assert joined.joined and not joined.converged
     assert joined.iterations < alone.iterations
     cost = problem.cost(joined.h, derivatives=0)
-    assert c_first < cost <= c_first * (1 + _structured.JOIN_COST)
-    assert np.max(np.abs(joined.h / alone.h - 1)) <= 2 * _structured.JOIN_DURATION
+    assert c_first < cost <= c_first * (1 + structured.JOIN_COST)
+    assert np.max(np.abs(joined.h / alone.h - 1)) <= 2 * structured.JOIN_DURATION
 
 
 def test_a_strict_local_minimum_does_not_join_the_global_optimum():
@@ -74,8 +75,8 @@ def test_a_strict_local_minimum_does_not_join_the_global_optimum():
     h_opt = np.diff(times)
     c_opt = problem.cost(h_opt, derivatives=0)
     h0 = np.diff(chord_times(points, 2.0))
-    alone = _structured.solve(problem, h0, 1e-9, 2000)
-    told = _structured.solve(problem, h0, 1e-9, 2000, known=[(h_opt, c_opt)])
+    alone = structured.solve(problem, h0, 1e-9, 2000)
+    told = structured.solve(problem, h0, 1e-9, 2000, known=[(h_opt, c_opt)])
     assert not told.joined
     assert problem.cost(told.h, derivatives=0) > 5 * c_opt
     assert_allclose(told.h, alone.h, rtol=0, atol=1e-12)

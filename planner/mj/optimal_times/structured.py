@@ -29,6 +29,7 @@ from scipy.linalg.lapack import dpbsv
 
 from planner.mj import basis
 from planner.mj.banded import hard_system, normalized_states, solve_states
+from planner.mj.cost import mixed_terms, segment_cost_terms
 
 #: Indices of (v, a) at the start and at the end of a segment in its 6-state order.
 _START, _END = (1, 2), (4, 5)
@@ -48,8 +49,6 @@ class Point:
 
 def evaluate(problem, h, derivatives: int) -> Point:
     """J*(h) (derivatives 0) or J*, ∇J*, F_hh and F_zh (derivatives 2), in O(n·d)."""
-    from planner.mj.optimal_times import segment_cost_terms
-
     z = _states(h, problem)
     y = normalized_states(h, z)
     point = Point(h, y, float(segment_cost_terms(h, y, 0)[0].sum()))
@@ -74,8 +73,6 @@ def _states(h, problem) -> np.ndarray:
 
 def complete(point: Point) -> Point:
     """Adds ∇J*, F_hh and F_zh to a point evaluated without derivatives."""
-    from planner.mj.optimal_times import mixed_terms, segment_cost_terms
-
     if point.grad is None:
         _, point.grad, point.f_hh = segment_cost_terms(point.h, point.y, 2)
         point.mixed = mixed_terms(point.h, point.y)
