@@ -60,6 +60,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from planner._blas import single_blas_thread
 from planner.compose._solve import Factored, transition_criterion
 from planner.compose.items import Item, Transition, Variability
 from planner.errors import InputError, SolverError
@@ -536,7 +537,7 @@ def compose(items, *, method: str = "optimized", start=None, end=None,
     if method in ("optimized", "mjto") and free.any():
         # One BLAS thread: the dense calls are small, and threads only add contention
         # (below a few transitions the limit costs more than it saves).
-        limit = (_single_blas_thread() if free.sum() > SINGLE_THREAD_ABOVE
+        limit = (single_blas_thread() if free.sum() > SINGLE_THREAD_ABOVE
                  else contextlib.nullcontext())
         with limit:
             tau_a, info = _optimize(tau_a, free, durations, points, show_start, show_end,
@@ -612,19 +613,6 @@ def _assemble(placed: list[_Placed], tau, join, lifts, lift_h) -> Trajectory:
     breaks = np.concatenate([parts[0].breaks] + [q.breaks[1:] for q in parts[1:]])
     coeffs = np.concatenate([q.coefficients for q in parts])
     return Trajectory(breaks, coeffs)
-
-
-_CONTROLLER: list = []
-
-
-def _single_blas_thread():
-    """BLAS held at one thread. The controller is made once: `threadpool_limits` alone
-    rescans the loaded libraries at every call (3 ms)."""
-    if not _CONTROLLER:
-        from threadpoolctl import ThreadpoolController
-
-        _CONTROLLER.append(ThreadpoolController())
-    return _CONTROLLER[0].limit(limits=1, user_api="blas")
 
 
 def _optimize(tau0, free, durations, points, start, end, tseg, vbar, norm2, alphas,
