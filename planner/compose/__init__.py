@@ -3,6 +3,9 @@ assembled into one minimum-jerk problem. Pure numerics: no file I/O.
 
 Public API:
     Placement, Transition, Item, Variability     what a show composes (`items`)
+    METHODS                                      the composition methods
+    TRANSITION_MODES, SHOW_TRANSITION_MODES      transition modes (all; those a show file
+                                                 names: a fixed one is given by its duration)
     compose(items, *, method, start, end, variability, seed, mjto_method) -> Composition
     Composition, TransitionInfo                  the result and per-transition diagnostics
     expand_text(text, letters, *, height, spacing, space, origin, rotation, transition)
@@ -15,6 +18,7 @@ The semantics (end conditions, v̄ of Eq. 4.1, the Eq. 4.3 fallbacks, the method
 from planner.compose.compose import METHODS, Composition, TransitionInfo, compose
 from planner.compose.items import (
     DEFAULT_ALPHA,
+    SHOW_TRANSITION_MODES,
     TRANSITION_MODES,
     Item,
     Placement,
@@ -26,6 +30,7 @@ from planner.compose.text import expand_text
 __all__ = [
     "DEFAULT_ALPHA",
     "METHODS",
+    "SHOW_TRANSITION_MODES",
     "TRANSITION_MODES",
     "Composition",
     "Item",

@@ -19,6 +19,10 @@ from planner.primitives import Primitive
 #: Transition modes (§4.3): imposed duration, Eq. 4.3 approximation, Eq. 4.1–4.2 optimum.
 TRANSITION_MODES = ("fixed", "approximated", "optimized")
 
+#: The modes a show file's transition may name: a fixed one is given by its duration
+#: (seconds or beats) instead.
+SHOW_TRANSITION_MODES = tuple(m for m in TRANSITION_MODES if m != "fixed")
+
 #: Default weight of J_V against the duration in Eq. 4.2 (fitted against MJTO in §4.3).
 DEFAULT_ALPHA = 0.98
 

@@ -7,6 +7,7 @@ Public API:
     point_to_point(x0, xf, duration, *, start=None, end=None)
     mjtf(times, points, *, start=None, end=None, weights=None, solver="auto", ...)
     mjto(points, duration, *, start=None, end=None, times=None, method="banded", ...)
+    MJTO_METHODS, MJTO_PRACTICAL_METHODS   mjto's methods (all; all but the "scp" reference)
     chord_times(points, duration)          distance-proportional via times (Eq. 3.8)
     optimal_cost(h, points, start, end, derivatives=1, groups=None)
                                            J*(h), its gradient and Hessian (or grouped)
@@ -27,11 +28,15 @@ pydrake is imported only when a MathematicalProgram is built (``mjtf(..., solver
 from planner.mj.blending import blend_constant, blend_linear
 from planner.mj.cost import hessian_product, optimal_cost
 from planner.mj.fixed_times import MjtfInfo, chord_times, mjtf
+from planner.mj.optimal_times import METHODS as MJTO_METHODS
+from planner.mj.optimal_times import PRACTICAL_METHODS as MJTO_PRACTICAL_METHODS
 from planner.mj.optimal_times import MjtoInfo, MjtoStallWarning, mjto
 from planner.mj.p2p import point_to_point
 from planner.mj.trajectory import Trajectory, concatenate, refine
 
 __all__ = [
+    "MJTO_METHODS",
+    "MJTO_PRACTICAL_METHODS",
     "MjtfInfo",
     "MjtoInfo",
     "MjtoStallWarning",

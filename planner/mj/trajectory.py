@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from planner._checks import finite, float_array, positive, real
+from planner._checks import finite, float_array, increasing, positive, real
 from planner.errors import InputError
 from planner.mj import basis
 
@@ -71,13 +71,7 @@ class Trajectory:
             )
         finite(breaks, "breaks")
         finite(coefficients, "coefficients")
-        h = np.diff(breaks)
-        if not np.all(h > 0):
-            i = int(np.argmax(~(h > 0)))
-            raise InputError(
-                "breaks must increase strictly", name="breaks", index=i + 1,
-                value=breaks[i + 1], valid=f"> {breaks[i]:.9g}",
-            )
+        increasing(breaks, "breaks")
         breaks.setflags(write=False)
         coefficients.setflags(write=False)
         object.__setattr__(self, "breaks", breaks)

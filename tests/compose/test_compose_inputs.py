@@ -130,3 +130,12 @@ def test_bad_speed():
         with pytest.raises(InputError) as err:
             c.scaled(speed)
         assert err.value.name == "speed"
+
+
+def test_show_transition_modes_are_the_modes_a_duration_does_not_give():
+    """A show file's transition names a mode only when it is not fixed (a fixed one is
+    given by seconds or beats): one list, derived from `TRANSITION_MODES`."""
+    from planner.compose import SHOW_TRANSITION_MODES, TRANSITION_MODES
+
+    assert SHOW_TRANSITION_MODES == tuple(m for m in TRANSITION_MODES if m != "fixed")
+    assert "optimized" in SHOW_TRANSITION_MODES

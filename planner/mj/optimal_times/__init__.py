@@ -58,6 +58,10 @@ DEFAULT_MIN_FRACTION = 1e-3
 #: The MJTO methods (`mjto`'s ``method``).
 METHODS = ("banded", "snopt", "ipopt", "newton", "scp")
 
+#: The methods for production use: all but ``"scp"``, the seed's slow reference (what a
+#: show file may choose).
+PRACTICAL_METHODS = tuple(m for m in METHODS if m != "scp")
+
 __all__ = [
     "DEFAULT_MIN_FRACTION",
     "GRADIENT_SPREAD_TOLERANCE",
@@ -65,6 +69,7 @@ __all__ = [
     "MIN_FRACTION_FLOOR",
     "PREDICTED_DECREASE_TOLERANCE",
     "STARTS",
+    "PRACTICAL_METHODS",
     "MjtoInfo",
     "MjtoProgram",
     "MjtoStallWarning",
