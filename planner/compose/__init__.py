@@ -8,14 +8,21 @@ Public API:
                                                  names: a fixed one is given by its duration)
     compose(items, *, method, start, end, variability, seed, mjto_method) -> Composition
     Composition, TransitionInfo                  the result and per-transition diagnostics
+    build_problem(items, ...) -> CompositionProblem    the same arguments as compose: the
+                                                 problem before its solve (inspectable)
+    solve_problem(problem) -> Composition        compose() = solve_problem(build_problem(...))
     expand_text(text, letters, *, height, spacing, space, origin, rotation, transition)
         -> list[Item]                            letters on a baseline (writing plane)
+
+Modules: ``items``, ``problem`` (`build_problem`), ``assemble`` (placing, via-point
+assembly), ``optimize`` (the transition optimizer), ``criterion`` (Eq. 4.1–4.2 with its
+exact derivatives), ``compose`` (`solve_problem`, `compose`), ``text``.
 
 The semantics (end conditions, v̄ of Eq. 4.1, the Eq. 4.3 fallbacks, the methods) are in
 `planner.compose.compose`'s module docstring.
 """
 
-from planner.compose.compose import METHODS, Composition, TransitionInfo, compose
+from planner.compose.compose import METHODS, Composition, TransitionInfo, compose, solve_problem
 from planner.compose.items import (
     DEFAULT_ALPHA,
     SHOW_TRANSITION_MODES,
@@ -25,6 +32,7 @@ from planner.compose.items import (
     Transition,
     Variability,
 )
+from planner.compose.problem import CompositionProblem, build_problem
 from planner.compose.text import expand_text
 
 __all__ = [
@@ -33,11 +41,14 @@ __all__ = [
     "SHOW_TRANSITION_MODES",
     "TRANSITION_MODES",
     "Composition",
+    "CompositionProblem",
     "Item",
     "Placement",
     "Transition",
     "TransitionInfo",
+    "build_problem",
     "Variability",
     "compose",
     "expand_text",
+    "solve_problem",
 ]

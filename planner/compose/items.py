@@ -108,7 +108,7 @@ class Transition:
             when both neighbouring segments are.
         lift: pen lift of a transition between letters that is not in contact, metres
             above the sheet (> 0); ``None``: the neighbours' highest raised via point
-            (else `planner.compose.compose.DEFAULT_LIFT`).
+            (else `planner.compose.problem.DEFAULT_LIFT`).
     """
 
     mode: str = "optimized"

@@ -61,7 +61,7 @@ def test_transition_optimization_that_does_not_converge_raises(monkeypatch):
 
     from planner.errors import SolverError
 
-    module = importlib.import_module("planner.compose.compose")
+    module = importlib.import_module("planner.compose.optimize")
 
     monkeypatch.setattr(module, "OPTIMIZE_MAX_ITERATIONS", 1)
     items = [Item(primitive=line()), Item(primitive=line(), placement=Placement(

@@ -8,7 +8,7 @@ import pytest
 from compose_shapes import line, loop, random_primitive
 
 from planner.compose import METHODS, Item, Placement, Transition, compose
-from planner.compose._solve import Factored, transition_criterion
+from planner.compose.criterion import Factored, transition_criterion
 from planner.errors import InputError
 from planner.mj import mjtf
 from planner.mj.banded import solve_states
@@ -35,7 +35,7 @@ def test_factored_states_equal_the_mj_solver(rng):
 
 @pytest.mark.parametrize("case", range(4))
 def test_transition_block_of_the_inverse_hessian(rng, case):
-    from planner.compose._solve import _transition_inverse
+    from planner.compose.criterion import _transition_inverse
 
     h, pts, start, end, seg, *_ = random_problem(rng, n=12 + 6 * case)
     if case == 0:
@@ -232,7 +232,7 @@ def test_a_fixed_transition_between_coincident_points_is_kept_as_a_hold(method):
 
 @pytest.mark.parametrize("method", ["approximated", "optimized"])
 def test_nearly_coincident_points_outside_the_tolerance_last_the_minimum(method):
-    from planner.compose.compose import JOIN_TOLERANCE, MIN_TRANSITION
+    from planner.compose.problem import JOIN_TOLERANCE, MIN_TRANSITION
 
     a, b = line(), line()
     quick = Transition(alpha=1e-7)  # the optimum runs to the shortest allowed
@@ -334,7 +334,7 @@ def test_optimum_agrees_with_a_derivative_free_solver(rng):
 def test_durations_stay_within_the_range_of_their_start(rng):
     # With almost all weight on the duration the optimum runs to the lower bound: the
     # minimum duration, or 1/OPTIMIZED_RANGE of the Eq. 4.3 start if that is longer.
-    from planner.compose.compose import OPTIMIZED_RANGE
+    from planner.compose.optimize import OPTIMIZED_RANGE
 
     items = show(rng, 3)
     quick = [items[0]] + [Item(primitive=it.primitive, placement=it.placement,
