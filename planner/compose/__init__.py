@@ -11,6 +11,8 @@ Public API:
     build_problem(items, ...) -> CompositionProblem    the same arguments as compose: the
                                                  problem before its solve (inspectable)
     solve_problem(problem) -> Composition        compose() = solve_problem(build_problem(...))
+    ComposeStallWarning                          the transition optimization stalled
+                                                 (``info["success"]`` False)
     expand_text(text, letters, *, height, spacing, space, origin, rotation, transition)
         -> list[Item]                            letters on a baseline (writing plane)
 
@@ -32,10 +34,12 @@ from planner.compose.items import (
     Transition,
     Variability,
 )
+from planner.compose.optimize import ComposeStallWarning
 from planner.compose.problem import CompositionProblem, build_problem
 from planner.compose.text import expand_text
 
 __all__ = [
+    "ComposeStallWarning",
     "DEFAULT_ALPHA",
     "METHODS",
     "SHOW_TRANSITION_MODES",

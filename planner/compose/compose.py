@@ -131,7 +131,8 @@ class Composition:
         method: the method used; solve_seconds: wall time of the solve.
         labels: the items' labels.
         transitions: per-transition `TransitionInfo`.
-        info: solver diagnostics (dict: iterations, status, criterion, ...).
+        info: solver diagnostics (dict: iterations, status, success, stalled, criterion,
+            ...; ``success`` False with ``stalled`` True after a `ComposeStallWarning`).
     """
 
     trajectory: Trajectory

@@ -8,6 +8,8 @@ the exact Hessian, BFGS updates, Levenberg–Marquardt damping and bounds (see
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from planner.compose.criterion import Factored, transition_criterion
@@ -18,6 +20,17 @@ OPTIMIZED_RANGE = 100.0
 
 #: Iteration limit of the transition optimization (Newton).
 OPTIMIZE_MAX_ITERATIONS = 100
+
+
+class ComposeStallWarning(UserWarning):
+    """The transition optimization stopped where no step decreases its criterion Φ even
+    at the largest damping, without meeting its convergence tests (``info["success"]``
+    False, ``info["stalled"]`` True, ``info["status"]`` starting with ``"stalled"``).
+
+    A warning, not an error (as `planner.mj.MjtoStallWarning`): the composition is valid
+    and its durations the best found, but not certified optimal. The iteration limit
+    still raises a `planner.errors.SolverError`.
+    """
 
 
 def optimize_transitions(tau0, free, durations, points, start, end, tseg, vbar, norm2,
@@ -63,7 +76,7 @@ def optimize_transitions(tau0, free, durations, points, start, end, tseg, vbar, 
     phi0 = phi
     damping = 0.0
     model, refresh, exact, exact_model = None, True, 0, False
-    status, success, it = "iteration limit", False, 0
+    status, success, stalled, it = "iteration limit", False, False, 0
     # Φ is a sum of durations in seconds: converged when the projected gradient of every
     # log duration is below 1e-10 Φ, or Newton's predicted decrease below 1e-15 Φ.
     while it < OPTIMIZE_MAX_ITERATIONS:
@@ -115,15 +128,20 @@ def optimize_transitions(tau0, free, durations, points, start, end, tseg, vbar, 
             refresh = True
             damping = max(4 * damping, 1e-4)
             if damping > 1e12:
-                status, success = "no step decreases the criterion", True
+                status, success, stalled = ("stalled: no step decreases the criterion "
+                                            "(damping above 1e12)"), False, True
                 break
     tau[free] = np.exp(u)
     at_bound = np.flatnonzero((u <= lo) | (u >= hi)).tolist()
     info = {"iterations": it, "evaluations": evaluations, "hessians": exact,
             "status": status,
             "success": success, "criterion": float(phi), "initial_criterion": float(phi0),
-            "gradient": g.copy(), "at_bound": at_bound}
-    if not success:
+            "gradient": g.copy(), "at_bound": at_bound, "stalled": stalled}
+    if stalled:
+        warnings.warn(f"the transition optimization {status} after {it} iterations "
+                      f"(Φ {phi0:.6g} → {phi:.6g} s); the durations are the best found, "
+                      "not certified optimal", ComposeStallWarning, stacklevel=2)
+    elif not success:
         raise SolverError(f"the transition optimization did not converge in {it} "
                           f"iterations (Φ {phi0:.6g} → {phi:.6g} s)", result=info)
     return tau, info

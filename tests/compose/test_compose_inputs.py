@@ -139,3 +139,31 @@ def test_show_transition_modes_are_the_modes_a_duration_does_not_give():
 
     assert SHOW_TRANSITION_MODES == tuple(m for m in TRANSITION_MODES if m != "fixed")
     assert "optimized" in SHOW_TRANSITION_MODES
+
+
+def test_a_transition_optimization_where_no_step_decreases_reports_a_stall(monkeypatch):
+    """Where no step lowers Φ even at the largest damping the optimizer stops without
+    meeting its convergence tests: that is a stall (warning, success False), not a
+    success."""
+    import importlib
+
+    from planner.compose import ComposeStallWarning
+
+    module = importlib.import_module("planner.compose.optimize")
+    true_criterion = module.transition_criterion
+    calls = []
+
+    def never_lower(*args, **kwargs):
+        out = true_criterion(*args, **kwargs)
+        calls.append(out[0])
+        # Every point after the first costs more than the first: no step is accepted.
+        return (out[0] + (1.0 if len(calls) > 1 else 0.0),) + tuple(out[1:])
+
+    monkeypatch.setattr(module, "transition_criterion", never_lower)
+    items = [Item(primitive=line()), Item(primitive=line(), placement=Placement(
+        translation=[0.3, 0.1, 0]))]
+    with pytest.warns(ComposeStallWarning, match="no step decreases the criterion"):
+        result = compose(items, method="optimized")
+    assert result.info["success"] is False and result.info["stalled"] is True
+    assert result.info["status"].startswith("stalled")
+    assert result.info["iterations"] < module.OPTIMIZE_MAX_ITERATIONS
