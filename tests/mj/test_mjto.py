@@ -493,3 +493,49 @@ def test_motionless_via_points_cost_nothing_at_any_times():
         traj = mjto(np.ones((5, 3)), 1.0)
     assert traj.info.success and traj.info.cost == 0.0
     assert_allclose(traj.eval(np.linspace(0, 1, 11)), np.ones((11, 3)), rtol=0, atol=1e-15)
+
+
+def test_an_nlp_stopped_at_its_iteration_limit_where_mjto_certifies_is_a_success(
+        rng, monkeypatch):
+    """IPOPT/SNOPT can stop at their iteration limit at a point MJTO's certification
+    accepts only through the Newton model (predicted decrease at working precision, the
+    gradient spread above its tolerance): that point is certified, so the solve is a
+    success, not a SolverError (seen with IPOPT on planted moving ends, n = 20). A fake
+    solver returns the optimum with kIterationLimit; the gradient-spread test is switched
+    off so that only the Newton model certifies."""
+    import pydrake.solvers as solvers
+
+    import planner.mj.optimal_times.strategy as strategy
+
+    points, duration, start, end = random_problem(rng, 12, 3, rest=False)
+    best = mjto(points, duration, start=start, end=end)
+    real = solvers.IpoptSolver()
+    optimum = np.log(best.info.durations / (duration / (len(points) - 1)))  # u = log(h/unit)
+
+    class Result:
+        def GetSolution(self, variables):
+            return optimum
+
+        def get_solution_result(self):
+            return "SolutionResult.kIterationLimit"
+
+        def is_success(self):
+            return False
+
+    class StopsAtItsLimit:
+        def solver_id(self):
+            return real.solver_id()
+
+        def available(self):
+            return True
+
+        def Solve(self, program, x0, options):
+            return Result()
+
+    monkeypatch.setattr(solvers, "IpoptSolver", StopsAtItsLimit)
+    monkeypatch.setattr(strategy, "GRADIENT_SPREAD_TOLERANCE", 0.0)
+    traj = mjto(points, duration, start=start, end=end, times=chord_times(points, duration),
+                starts="given", method="ipopt")
+    assert traj.info.method == "ipopt" and traj.info.success, traj.info.status
+    assert traj.info.status.startswith("kIterationLimit (optimality certified")
+    assert_allclose(traj.breaks, best.breaks, rtol=0, atol=1e-12 * duration)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.errors import SolverError
-from planner.mj.optimal_times.strategy import Outcome, Problem, kkt_holds
+from planner.mj.optimal_times.strategy import Outcome, Problem, certify
 
 #: SNOPT's major-iteration limit before the exact-Hessian Newton method takes over.
 SNOPT_ITERATION_LIMIT = 200
@@ -124,8 +124,14 @@ def solve(problem: Problem, h0, method, tolerance, max_iterations) -> Outcome:
     h = np.exp(result.GetSolution(built.log_durations)) * built.unit
     h *= problem.duration / h.sum()
     status = str(result.get_solution_result()).replace("SolutionResult.", "")
-    success = result.is_success() or kkt_holds(problem, h)
+    # An iteration limit at a point MJTO certifies (`certify`: equal free gradient
+    # components, or a positive definite Newton model predicting no decrease at working
+    # precision) is a solution; the same test decides whether the Newton method
+    # continues (`planner.mj.optimal_times`), so the two never disagree.
+    predicted, certified = certify(problem, h)
+    success = result.is_success() or certified
     if success and not result.is_success():
-        status += " (first-order optimality holds at working precision)"
+        status += (" (optimality certified at working precision: predicted relative "
+                   f"decrease {predicted:.1e})")
     return Outcome(h, status, success, len(built.history), built.history, built.program,
                     result)
