@@ -27,7 +27,7 @@ from planner.compose.assemble import (
 )
 from planner.compose.items import Item, Transition, Variability
 from planner.errors import InputError
-from planner.mj._validate import boundary
+from planner.mj import end_condition
 
 #: The composition methods (§4.4): see `planner.compose.compose`.
 METHODS = ("assembly", "approximated", "optimized", "mjto")
@@ -176,14 +176,14 @@ def build_problem(items, *, method: str = "optimized", start=None, end=None,
         vary(p, rng, variability)
     for k in np.flatnonzero(join) + 1:
         placed[k].points[0] = placed[k - 1].points[-1]
-    show_start = placed[0].start if start is None else boundary(start, 3, "start")
-    show_end = placed[-1].end if end is None else boundary(end, 3, "end")
+    show_start = placed[0].start if start is None else end_condition(start, 3, "start")
+    show_end = placed[-1].end if end is None else end_condition(end, 3, "end")
     if method == "assembly":
         for name, given, own in (("start", start, placed[0].start),
                                  ("end", end, placed[-1].end)):
             if given is not None and any(
                     np.max(np.abs(np.asarray(g) - o)) > 1e-12 for g, o in
-                    zip(boundary(given, 3, name), own, strict=True)):
+                    zip(end_condition(given, 3, name), own, strict=True)):
                 raise InputError("'assembly' keeps the primitives' own end conditions; "
                                  "this one differs from the primitive's", name=name,
                                  value=given)

@@ -14,6 +14,8 @@ Public API:
     hessian_product(h, points, start, end, vectors=V)   ∇²J*·V in O(n·k)
     blend_constant, blend_linear           the blending baselines of §3.6
     Trajectory, concatenate, refine        piecewise polynomials in normalized local time
+    end_condition(condition, dim, name)    validates an end condition: None (rest) or a
+                                           (velocity, acceleration) pair -> two arrays (dim,)
 
 Modules: ``basis`` (constant matrices of the quintic), ``banded`` (the banded MJTF engine
 that compose and primitives share), ``fixed_times`` (MJTF), ``cost`` (J*(h) and its
@@ -25,6 +27,7 @@ pydrake is imported only when a MathematicalProgram is built (``mjtf(..., solver
 "clarabel")``, ``mjto``) or a trajectory is converted (`Trajectory.to_drake`).
 """
 
+from planner.mj._validate import boundary as end_condition
 from planner.mj.blending import blend_constant, blend_linear
 from planner.mj.cost import hessian_product, optimal_cost
 from planner.mj.fixed_times import MjtfInfo, chord_times, mjtf
@@ -45,6 +48,7 @@ __all__ = [
     "blend_linear",
     "chord_times",
     "concatenate",
+    "end_condition",
     "hessian_product",
     "mjtf",
     "mjto",
