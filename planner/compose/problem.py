@@ -25,6 +25,7 @@ from planner.compose.assemble import (
     place,
     vary,
 )
+from planner.compose.criterion import Factored, transition_criterion
 from planner.compose.items import Item, Transition, Variability
 from planner.errors import InputError
 from planner.mj import end_condition
@@ -141,6 +142,21 @@ class CompositionProblem:
         h = np.array(self.durations)
         h[self.transition_segment[self.active]] = tau_active
         return h
+
+    def objective(self, transition_durations=None) -> float:
+        """Φ = Σ α_k J_V,k + (1 − α_k) τ_k (Eq. 4.2, seconds) over the transitions with a
+        segment, on the composed MJTF with the transitions' τ at ``transition_durations``
+        (K−1,) s (as the attribute: a lift's middle segment; default: the starting ones)
+        — what the solve minimizes over the free ones."""
+        tau = (self.transition_durations if transition_durations is None
+               else np.asarray(transition_durations, dtype=float))
+        act = self.active
+        fac = Factored(self.segment_durations(tau[act]), self.via_points, self.start,
+                       self.end)
+        phi, _, _ = transition_criterion(fac, self.transition_segment[act],
+                                         self.mean_velocity[act], self.jv_scale[act],
+                                         self.alpha[act], gradient=False)
+        return phi
 
 
 def build_problem(items, *, method: str = "optimized", start=None, end=None,

@@ -79,3 +79,13 @@ def test_optimized_durations_are_the_free_ones():
     np.testing.assert_allclose(tdur[fixed], problem.transition_durations[fixed], rtol=1e-12)
     assert tdur[0] != problem.transition_durations[0]
     assert result.info["success"]
+
+
+def test_the_solve_lowers_the_problems_objective_to_the_reported_criterion():
+    problem = build_problem(show_items(), method="optimized")
+    result = solve_problem(problem)
+    start = problem.objective()
+    solved = problem.objective(result.transition_durations)
+    assert result.info["initial_criterion"] == pytest.approx(start, rel=1e-12)
+    assert result.info["criterion"] == pytest.approx(solved, rel=1e-12)
+    assert solved < start
