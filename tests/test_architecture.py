@@ -87,14 +87,16 @@ def _top_package(module: str) -> str:
 
 def test_cross_package_imports_use_public_names():
     """`from planner.x.mod import _name` (or a private module `planner.x._mod`) only from
-    inside planner.x; the shared validators `planner._checks` are the one exception, as
-    their place at the package root says."""
+    inside planner.x. The private modules at the package root (`planner._checks`, the
+    shared validators; `planner._blas`) are the root's, so every subpackage may use them,
+    as import-linter's private-module rule says too."""
     bad = []
     for path in sorted(PACKAGE.rglob("*.py")):
         rel = path.relative_to(ROOT).with_suffix("")
         here = ".".join(rel.parts)
         for line, module, names in _imports(path):
-            if not module.startswith("planner.") or module == "planner._checks":
+            if not module.startswith("planner.") or (module.count(".") == 1
+                                                     and module.split(".")[1].startswith("_")):
                 continue
             if _top_package(module) == _top_package(here):
                 continue

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from planner._checks import finite, float_array, positive, real
+from planner._checks import finite, float_array, increasing, positive, real
 from planner.errors import InputError
-from planner.mj import _basis
+from planner.mj import basis
 
 #: Most samples `Trajectory.sample` returns (per derivative order): a step so small that
 #: it needs more is a mistake (1e-9 s over 10 s would need 10¹⁰ samples, tens of GB).
@@ -71,13 +71,7 @@ class Trajectory:
             )
         finite(breaks, "breaks")
         finite(coefficients, "coefficients")
-        h = np.diff(breaks)
-        if not np.all(h > 0):
-            i = int(np.argmax(~(h > 0)))
-            raise InputError(
-                "breaks must increase strictly", name="breaks", index=i + 1,
-                value=breaks[i + 1], valid=f"> {breaks[i]:.9g}",
-            )
+        increasing(breaks, "breaks")
         breaks.setflags(write=False)
         coefficients.setflags(write=False)
         object.__setattr__(self, "breaks", breaks)
@@ -152,7 +146,7 @@ class Trajectory:
             derivative = int(derivative)
             coeffs = gathered
             if derivative:
-                dmat = _basis.derivative_matrix(self.degree, derivative)
+                dmat = basis.derivative_matrix(self.degree, derivative)
                 coeffs = np.einsum("jk,tkd->tjd", dmat, gathered)
             # Horner in s.
             value = coeffs[:, -1, :].copy()
@@ -195,7 +189,7 @@ class Trajectory:
 
     def segment_jerk_costs(self) -> np.ndarray:
         """½ ∫ ‖x⃛‖² over each segment, shape (n-1,)."""
-        g = _basis.jerk_gram(self.degree)
+        g = basis.jerk_gram(self.degree)
         quad = np.einsum("ijd,jk,ikd->i", self.coefficients, g, self.coefficients)
         return 0.5 * quad / self.durations**5
 

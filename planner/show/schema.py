@@ -25,15 +25,10 @@ from typing import Any
 import numpy as np
 
 from planner.compose import METHODS
-from planner.compose import TRANSITION_MODES as _COMPOSE_TRANSITION_MODES
+from planner.compose import SHOW_TRANSITION_MODES as TRANSITION_MODES
 from planner.export.controllers import DATA_FORMATS, PROGRAM_FORMATS
-from planner.mj.optimal_times import METHODS as _MJTO_SOLVERS
+from planner.mj import MJTO_PRACTICAL_METHODS as MJTO_METHODS
 from planner.robots import pose, registry, rotation_rpy
-
-#: A show's transitions are computed ('fixed' durations are compose's, not the file's).
-TRANSITION_MODES = tuple(m for m in _COMPOSE_TRANSITION_MODES if m != "fixed")
-#: The MJTO solvers a show may name (mj's, without 'scp').
-MJTO_METHODS = tuple(m for m in _MJTO_SOLVERS if m != "scp")
 
 IK_MODES = ("analytic", "mixed", "rmr")
 BRANCH_RULES = ("offline", "online")

@@ -27,8 +27,9 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg.lapack import dpbsv
 
-from planner.mj import _basis
-from planner.mj.fixed_times import hard_system, normalized_states, solve_states
+from planner.mj import basis
+from planner.mj.banded import hard_system, normalized_states, solve_states
+from planner.mj.cost import mixed_terms, segment_cost_terms
 
 #: Indices of (v, a) at the start and at the end of a segment in its 6-state order.
 _START, _END = (1, 2), (4, 5)
@@ -48,8 +49,6 @@ class Point:
 
 def evaluate(problem, h, derivatives: int) -> Point:
     """J*(h) (derivatives 0) or J*, ∇J*, F_hh and F_zh (derivatives 2), in O(n·d)."""
-    from planner.mj.optimal_times import segment_cost_terms
-
     z = _states(h, problem)
     y = normalized_states(h, z)
     point = Point(h, y, float(segment_cost_terms(h, y, 0)[0].sum()))
@@ -74,8 +73,6 @@ def _states(h, problem) -> np.ndarray:
 
 def complete(point: Point) -> Point:
     """Adds ∇J*, F_hh and F_zh to a point evaluated without derivatives."""
-    from planner.mj.optimal_times import mixed_terms, segment_cost_terms
-
     if point.grad is None:
         _, point.grad, point.f_hh = segment_cost_terms(point.h, point.y, 2)
         point.mixed = mixed_terms(point.h, point.y)
@@ -155,7 +152,7 @@ class JointSystem:
         m = h.size
         values = np.empty(10 * m + 4 * m * d)
         for i, (a, b) in enumerate(pairs):
-            values[i * m:(i + 1) * m] = _basis.K[a, b] * powers[int(_basis.EXPONENT[a, b])]
+            values[i * m:(i + 1) * m] = basis.K[a, b] * powers[int(basis.EXPONENT[a, b])]
         values[10 * m:] = (point.mixed[list(_START + _END)] * q[None, :, None]).ravel()
         self.ab = np.bincount(target, weights=values[source],
                               minlength=(bw + 1) * size).reshape(bw + 1, size)
