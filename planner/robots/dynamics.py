@@ -9,7 +9,7 @@ numpy. It computes the same quantity, τ = M(q) q̈ + C(q, q̇) q̇ − τ_g(q) 
 included through a base acceleration of −g; no friction), and the tests compare it with
 Drake's to 1e-9 relative.
 
-Everything is in the world frame W (= the base frame B, which `planner.robots.load` welds
+Everything is in the robot base frame B (Drake's world frame, where `planner.robots.load` welds
 at the identity). Only serial chains of revolute joints without joint damping or reflected
 rotor inertia are supported (`ChainDynamics.from_robot` raises `InputError` otherwise);
 both built-in models qualify.

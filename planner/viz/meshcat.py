@@ -38,7 +38,7 @@ PATH_RGBA = (0.85, 0.10, 0.10, 1.0)
 FPS = 30.0
 #: Via-point sphere radius, m.
 VIA_RADIUS = 0.004
-#: Default camera: position and target in the world (= robot base) frame, m.
+#: Default camera: position and target in the robot base frame B (Drake's world frame), m.
 CAMERA_POSITION = (0.95, -0.95, 0.70)
 CAMERA_TARGET = (0.30, 0.0, 0.25)
 
