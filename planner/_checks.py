@@ -71,15 +71,17 @@ def positive(value, name: str, unit: str = "") -> float:
 
 
 
-def increasing(arr: np.ndarray, name: str, unit: str = "s") -> None:
+def increasing(arr: np.ndarray, name: str, unit: str = "s", *, source=None) -> None:
     """Raises an `InputError` at the first entry of a 1-D ``arr`` that does not exceed the
-    one before it (times must increase strictly)."""
+    one before it (times must increase strictly). ``source``: where the values came from
+    (a string, or a function of the offending index giving one, e.g. ``"file.csv:12"``)."""
     steps = np.diff(arr)
     if (steps <= 0).any():
         i = int(np.argmax(steps <= 0)) + 1
+        where = source(i) if callable(source) else source
         raise InputError("must increase strictly", name=name, index=i, value=arr[i],
                          valid=f"> {arr[i - 1]:.9g}{' ' + unit if unit else ''} "
-                               f"({name}[{i - 1}])")
+                               f"({name}[{i - 1}])", source=where)
 
 
 def positive_array(value, name: str, shape, unit: str = "") -> np.ndarray:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner._checks import increasing
 from planner.errors import InputError
 
 
@@ -237,11 +238,7 @@ def _numbers(path: str, header, rows, columns) -> np.ndarray:
 
 
 def _increasing(path: str, rows, t: np.ndarray) -> None:
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        raise InputError("times must increase strictly", name="t", value=t[i],
-                         source=f"{path}:{rows[i][0]}")
+    increasing(t, "t", source=lambda i: f"{path}:{rows[i][0]}")
 
 
 def parse_joints_csv(text: str, path: str = "joints.csv") -> tuple[np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner._checks import increasing
 from planner.errors import InputError
 
 _TIME_UNITS = {"s": 1.0, "ms": 1e-3}
@@ -81,10 +82,7 @@ def read_svc(path, *, time_unit: str, length_unit: float) -> PenRecording:
     if not np.isfinite(data).all():
         raise InputError("non-finite value", source=str(path))
     times = (data[:, 2] - data[0, 2]) * _TIME_UNITS[time_unit]
-    if np.any(np.diff(times) <= 0):
-        i = int(np.argmax(np.diff(times) <= 0)) + 1
-        raise InputError("timestamps must increase", index=i, value=data[i, 2],
-                         source=f"{path}:{i + 2}")
+    increasing(times, "timestamps", source=lambda i: f"{path}:{i + 2}")
     return PenRecording(file=str(path), times=times, xy=data[:, :2] * length_unit,
                         pen_down=data[:, 3] == 1, pressure=data[:, 6])
 
