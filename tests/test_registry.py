@@ -86,3 +86,38 @@ def test_a_third_robot_is_accepted_everywhere(clone, tmp_path, monkeypatch):
 def test_an_unregistered_robot_is_refused(tmp_path):
     with pytest.raises(ShowFileError, match="unknown robot"):
         load_show(show_file(tmp_path, CLONE))
+
+
+def test_limits_declared_in_the_registry_are_checked(tmp_path):
+    """An entry's acceleration limits (which no model file carries) are what
+    `Limits.of` checks when the caller gives none; the caller's own still win; the build
+    reports them checked and refuses a show that exceeds them."""
+    acc = (1.0, 1.0, 1.0, 2.0, 2.0, 2.0)  # rad/s²: far below what "hey" needs
+    registry.register(registry.RobotEntry(
+        name=CLONE, model_file="fanuc_lrmate200ic.urdf", controller="fanuc",
+        j3_from_horizontal=True, limits={"acceleration": acc}))
+    try:
+        robot = robots.load(CLONE)
+        limits = robots.Limits.of(robot)
+        assert_allclose(limits.acceleration, acc)
+        assert limits.sources["acceleration"] == "robot registry"
+        assert "acceleration" not in limits.missing
+        own = robots.Limits.of(robot, acceleration=50.0)
+        assert_allclose(own.acceleration, 50.0) and own.sources["acceleration"] == "user"
+        # The built-in FANUC declares none: unchecked, as before.
+        assert "acceleration" in robots.Limits.of(robots.load("fanuc_lrmate200ic")).missing
+        result = CliRunner().invoke(main, ["build", str(show_file(tmp_path, CLONE)), "--out",
+                                           str(tmp_path / "out"), "-q", "--no-plots",
+                                           "--no-preview"])
+        assert result.exit_code == 1, result.output
+        assert "acceleration" in result.output and not (tmp_path / "out").exists()
+    finally:
+        registry.unregister(CLONE)
+
+
+def test_the_registry_refuses_limits_a_model_file_carries():
+    with pytest.raises(InputError, match="positions and speeds come from the model file"):
+        registry.register(registry.RobotEntry(
+            name=CLONE, model_file="fanuc_lrmate200ic.urdf", controller="fanuc",
+            limits={"velocity": (1.0,) * 6}))
+    assert CLONE not in registry.names()

@@ -39,9 +39,11 @@ class RobotEntry:
             J3 = q3 − q2 (FANUC); otherwise the controller's joints are the model's q.
         formats: the export formats written by default, or ``None`` for the controller's
             (its program, ``xml``, ``joints``).
-        limits: limit facts declared outside the model file (kind → per-joint values, SI
-            units), or ``None``: every limit the planner checks comes from the model file
-            (none of the shipped robots declares any here).
+        limits: limits a model file cannot carry, ``{"acceleration": (6 values, rad/s²)}``
+            (and/or ``"torque"``, N·m, when the model file has no effort limits), used by
+            `planner.robots.Limits.of` when the caller gives none; ``None``: none (no
+            acceleration or torque limits are published for the shipped robots). Position
+            and speed limits always come from the model file.
     """
 
     name: str
@@ -54,11 +56,19 @@ class RobotEntry:
 
 _ROBOTS: dict[str, RobotEntry] = {}
 
+#: The limit kinds a registry entry may declare (`RobotEntry.limits`).
+REGISTRY_LIMITS = ("acceleration", "torque")
+
 
 def register(entry: RobotEntry) -> RobotEntry:
     """Add (or replace) a named robot; returns it."""
     if not isinstance(entry, RobotEntry) or not entry.name:
         raise InputError("must be a RobotEntry with a name", name="entry", value=entry)
+    unknown = sorted(set(entry.limits or {}) - set(REGISTRY_LIMITS))
+    if unknown:
+        raise InputError("limits the registry cannot declare (positions and speeds come "
+                         "from the model file)", name=f"{entry.name}.limits", value=unknown,
+                         valid=", ".join(REGISTRY_LIMITS))
     _ROBOTS[entry.name] = entry
     return entry
 
@@ -116,4 +126,4 @@ register(RobotEntry(name="fanuc_lrmate200ic", model_file="fanuc_lrmate200ic.urdf
                     controller="fanuc", j3_from_horizontal=True))
 register(RobotEntry(name="abb_irb120", model_file="abb_irb120.urdf", controller="abb"))
 
-__all__ = ["MODEL_FILES", "RobotEntry", "find", "get", "names", "register", "unregister"]
+__all__ = ["MODEL_FILES", "REGISTRY_LIMITS", "RobotEntry", "find", "get", "names", "register", "unregister"]

@@ -108,11 +108,17 @@ class Limits:
             velocity: ``None`` for the model file's speed limits, ``False`` to skip, or
                 your own (scalar or (6,), rad/s).
             acceleration: your joint acceleration limits (scalar or (6,), rad/s²);
-                ``None``: not checked (none are published for these arms).
+                ``None``: those of the robot's registry entry (`RobotEntry.limits`), else
+                not checked (none are published for the shipped arms).
             torque: your joint torque limits (scalar or (6,), N·m); ``None``: the model
-                file's effort limits if it has finite ones, else not checked.
+                file's effort limits if it has finite ones, else the registry entry's,
+                else not checked.
         """
+        from planner.robots import registry
+
         name = robot.name
+        entry = registry.find(name)
+        declared = dict(entry.limits or {}) if entry is not None else {}
         sources, missing, hints = {}, {}, {}
         lower = upper = None
         coupled = ()
@@ -131,7 +137,10 @@ class Limits:
         else:
             vel = _positive(velocity, "velocity", "rad/s")
             sources["velocity"] = "user"
-        if acceleration is None:
+        if acceleration is None and "acceleration" in declared:
+            acc = _positive(declared["acceleration"], f"{name}.limits.acceleration", "rad/s²")
+            sources["acceleration"] = "robot registry"
+        elif acceleration is None:
             acc = None
             missing["acceleration"] = ("no joint acceleration limits are published for "
                                        f"{name}")
@@ -145,6 +154,9 @@ class Limits:
             if effort is not None:
                 tau = effort
                 sources["torque"] = "model file"
+            elif "torque" in declared:
+                tau = _positive(declared["torque"], f"{name}.limits.torque", "N·m")
+                sources["torque"] = "robot registry"
             else:
                 tau = None
                 missing["torque"] = (f"the model file of {name} carries no effort limits "
