@@ -126,4 +126,5 @@ register(RobotEntry(name="fanuc_lrmate200ic", model_file="fanuc_lrmate200ic.urdf
                     controller="fanuc", j3_from_horizontal=True))
 register(RobotEntry(name="abb_irb120", model_file="abb_irb120.urdf", controller="abb"))
 
-__all__ = ["MODEL_FILES", "REGISTRY_LIMITS", "RobotEntry", "find", "get", "names", "register", "unregister"]
+__all__ = ["MODEL_FILES", "REGISTRY_LIMITS", "RobotEntry", "find", "get", "names", "register",
+           "unregister"]
