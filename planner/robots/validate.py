@@ -24,6 +24,21 @@ def joints(q, name: str = "q", *, n: int = 6) -> tuple[np.ndarray, bool]:
     return arr, single
 
 
+def joint_path(times, q) -> tuple[np.ndarray, np.ndarray]:
+    """A sampled joint path: ``times`` (N,) s, non-empty, finite and strictly increasing,
+    and ``q`` (N, 6) rad, one row per time. Returns both as float arrays."""
+    t = as_float_array(times, "times")
+    if t.ndim != 1 or t.size == 0:
+        raise InputError("must be a non-empty 1-D array (s)", name="times", value=t.shape)
+    finite(t, "times")
+    increasing(t, "times")
+    arr, _ = joints(q)
+    if arr.shape[0] != t.size:
+        raise InputError("must have one row per time", name="q", value=arr.shape,
+                         valid=f"shape ({t.size}, 6)")
+    return t, arr
+
+
 def joint_vector(q, name: str = "q", *, n: int = 6) -> np.ndarray:
     """One joint vector, shape (n,), rad (an (N, n) stack is an error)."""
     arr, single = joints(q, name, n=n)

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from planner import files
-from planner._checks import finite, float_array, increasing
+from planner._checks import finite, float_array
 from planner.errors import InputError, PlannerError
 from planner.robots import validate as _validate
 
@@ -89,16 +89,7 @@ class _Path:
 
 
 def _inputs(times, q, path_points, via_points, via_labels) -> _Path:
-    t = float_array(times, "times")
-    if t.ndim != 1 or t.size == 0:
-        raise InputError("must be a non-empty 1-D array (s)", name="times",
-                         value=t.shape)
-    finite(t, "times")
-    increasing(t, "times")
-    arr, _ = _validate.joints(q)
-    if arr.shape[0] != t.size:
-        raise InputError("must have one row per time", name="q", value=arr.shape,
-                         valid=f"shape ({t.size}, 6)")
+    t, arr = _validate.joint_path(times, q)
     pts = _points(path_points, "path_points")
     via = _points(via_points, "via_points")
     labels = None

@@ -202,7 +202,8 @@ def test_bad_options_are_input_errors(kwargs, match):
     ([0.0], np.zeros((1, 5)), "shape"),
     ([float("nan")], np.zeros((1, 6)), "finite"),
     ([0.0], [[0, 0, np.inf, 0, 0, 0]], "finite"),
-], ids=["rows", "empty", "five-joints", "nan-time", "inf-joint"])
+    ([0.0, 1.0, 1.0], np.zeros((3, 6)), "increase strictly"),
+], ids=["rows", "empty", "five-joints", "nan-time", "inf-joint", "repeated-time"])
 def test_bad_paths_are_input_errors(times, q, match):
     scene = build_scene(FANUC)
     with pytest.raises(InputError, match=match):

@@ -22,7 +22,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from planner._checks import finite, float_array
 from planner.errors import CollisionError, InputError
 from planner.robots import validate
 
@@ -204,15 +203,7 @@ def check_collisions(scene, times, q, *, allowed=(), margin: float = 0.0,
     Raises:
         InputError: bad shapes or values, or an allowed pair naming an unknown body.
     """
-    t = float_array(times, "times")
-    if t.ndim != 1 or t.size == 0:
-        raise InputError("must be a non-empty 1-D array (s)", name="times",
-                         value=t.shape)
-    finite(t, "times")
-    arr, _ = validate.joints(q)
-    if arr.shape[0] != t.size:
-        raise InputError("must have one row per time", name="q", value=arr.shape,
-                         valid=f"shape ({t.size}, 6)")
+    t, arr = validate.joint_path(times, q)
     margin = _distance(margin, "margin")
     self_margin = _distance(self_margin, "self_margin")
     max_distance = float(max_distance)
