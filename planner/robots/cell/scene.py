@@ -235,10 +235,11 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
     from pydrake.math import RigidTransform
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
-    from pydrake.multibody.tree import RevoluteJoint, SpatialInertia, UnitInertia
+    from pydrake.multibody.tree import SpatialInertia, UnitInertia
     from pydrake.systems.framework import DiagramBuilder
 
     from planner.robots.model import files as model_files
+    from planner.robots.model.robot import arm_joints
 
     if tool is not None and not isinstance(tool, Pen):
         raise InputError("must be a planner.robots.cell.scene.Pen or None", name="tool",
@@ -332,19 +333,7 @@ def build_scene(robot_name, *, tool: Pen | None = None, sheet: Sheet | None = No
         extend(builder, scene_graph)
     diagram = builder.Build()
 
-    joints = [plant.get_joint(i) for i in plant.GetJointIndices(robot_instance)
-              if plant.get_joint(i).num_positions() > 0]
-    if len(joints) != 6 or not all(isinstance(j, RevoluteJoint) for j in joints) \
-            or plant.num_positions() != 6:
-        raise InputError("the model must have exactly six revolute joints", name="model",
-                         value=[j.name() for j in joints], source=str(path))
-    if extras.dh is not None:
-        by_name = {j.name(): j for j in joints}
-        missing = [n for n in extras.dh.joints if n not in by_name]
-        if missing:
-            raise InputError("planner:dh names joints the model does not have",
-                             name="planner:dh", value=missing, source=str(path))
-        joints = [by_name[n] for n in extras.dh.joints]
+    joints = arm_joints(plant, extras, path, robot_instance)
     q_index = np.array([j.position_start() for j in joints])
     inspector = scene_graph.model_inspector()
     robot_bodies = tuple(

@@ -115,20 +115,7 @@ class Robot:
                              source=str(path)) from None
         plant.WeldFrames(plant.world_frame(), base, RigidTransform())
         plant.Finalize()
-        joints = [plant.get_joint(i) for i in plant.GetJointIndices()
-                  if plant.get_joint(i).num_positions() > 0]
-        if len(joints) != 6 or not all(isinstance(j, RevoluteJoint) for j in joints) \
-                or plant.num_positions() != 6:
-            raise InputError("the model must have exactly six revolute joints", name="model",
-                             value=[j.name() for j in joints], source=str(path))
-        if extras.dh is not None:
-            names = list(extras.dh.joints)
-            by_name = {j.name(): j for j in joints}
-            missing = [n for n in names if n not in by_name]
-            if missing:
-                raise InputError("planner:dh names joints the model does not have",
-                                 name="planner:dh", value=missing, source=str(path))
-            joints = [by_name[n] for n in names]
+        joints = arm_joints(plant, extras, path)
         q_index = np.array([j.position_start() for j in joints])
         if any(j.velocity_start() != j.position_start() for j in joints):
             raise InputError("position and velocity orderings differ", name="model",
@@ -371,5 +358,25 @@ class Robot:
             velocities[self._q_index] = qd
         self.plant.SetVelocities(self._context, velocities)
 
+
+
+def arm_joints(plant, extras, path, instance=None) -> list:
+    """The arm's six revolute joints of a finalized ``plant`` (of model ``instance``, or
+    all), in the DH table's order when the model file gives one (``extras``, from
+    `planner.robots.model.files.read_extras`); an `InputError` naming ``path`` otherwise."""
+    indices = plant.GetJointIndices() if instance is None else plant.GetJointIndices(instance)
+    joints = [plant.get_joint(i) for i in indices if plant.get_joint(i).num_positions() > 0]
+    if len(joints) != 6 or not all(isinstance(j, RevoluteJoint) for j in joints) \
+            or plant.num_positions() != 6:
+        raise InputError("the model must have exactly six revolute joints", name="model",
+                         value=[j.name() for j in joints], source=str(path))
+    if extras.dh is None:
+        return joints
+    by_name = {j.name(): j for j in joints}
+    missing = [n for n in extras.dh.joints if n not in by_name]
+    if missing:
+        raise InputError("planner:dh names joints the model does not have",
+                         name="planner:dh", value=missing, source=str(path))
+    return [by_name[n] for n in extras.dh.joints]
 
 __all__ = ["Robot", "IKResult", "OK", "UNREACHABLE", "BEYOND_LIMITS", "N_BRANCHES"]
