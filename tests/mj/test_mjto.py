@@ -17,8 +17,8 @@ from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
 from planner.errors import SolverError
-from planner.mj import chord_times, mjtf, mjto, optimal_cost, point_to_point
-from planner.mj.optimal_times import GRADIENT_SPREAD_TOLERANCE, MjtoStallWarning
+from planner.mj import MjtoStallWarning, chord_times, mjtf, mjto, optimal_cost, point_to_point
+from planner.tolerances import MJTO_GRADIENT_SPREAD, MJTO_PREDICTED_DECREASE
 
 NLP_METHODS = ["banded", "snopt", "ipopt", "newton"]
 RTOL_COST = 1e-10
@@ -188,7 +188,7 @@ def test_free_gradient_components_equal_minus_5_j_over_t_at_rest(rng, method):
     traj = mjto(points, duration, method=method)
     g = traj.info.gradient
     assert_allclose(g, np.full_like(g, -5 * traj.info.cost / duration), rtol=1e-5)
-    assert traj.info.gradient_spread <= GRADIENT_SPREAD_TOLERANCE
+    assert traj.info.gradient_spread <= MJTO_GRADIENT_SPREAD
     # Euler's identity holds at any h, optimal or not.
     assert_allclose(traj.info.durations @ g, -5 * traj.info.cost, rtol=1e-10)
 
@@ -425,8 +425,8 @@ def test_clustered_via_times_stall_is_reported_not_called_success(rng, method):
         traj = mjto(points, 2.0, method=method)
     info = traj.info
     assert not info.success and info.status.startswith("stalled")
-    assert info.gradient_spread > GRADIENT_SPREAD_TOLERANCE
-    assert info.predicted_decrease > 1e-10
+    assert info.gradient_spread > MJTO_GRADIENT_SPREAD
+    assert info.predicted_decrease > MJTO_PREDICTED_DECREASE
     assert info.cost >= motion.jerk_cost() * (1 - 1e-12)
     assert info.cost <= info.initial_cost
 
@@ -438,9 +438,9 @@ def test_success_by_predicted_decrease_is_at_the_optimum():
     rng = np.random.default_rng(200)
     motion, times, points, _, _ = planted(rng, 200, rest=True)
     traj = mjto(points, 2.0)
-    assert traj.info.success
-    assert traj.info.predicted_decrease <= 1e-10
-    assert_allclose(traj.info.cost, motion.jerk_cost(), rtol=1e-10)
+    assert traj.info.success and traj.info.gradient_spread > MJTO_GRADIENT_SPREAD
+    assert traj.info.predicted_decrease <= MJTO_PREDICTED_DECREASE
+    assert_allclose(traj.info.cost, motion.jerk_cost(), rtol=MJTO_PREDICTED_DECREASE)
 
 
 def test_blas_runs_on_one_thread_inside_mjto(monkeypatch):

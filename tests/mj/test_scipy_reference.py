@@ -7,7 +7,8 @@ states.
 
 Tolerance: both are backward-stable O(n) solves; with segment-duration ratios up to 10
 the systems' condition numbers stay below ~1e5, so the forward error bound is
-≲ 1e5·eps ≈ 2e-11 relative to each derivative's magnitude. We assert 1e-10 (observed:
+≲ 1e5·eps ≈ 2e-11 relative to each derivative's magnitude. We assert MJTF_MATCHES_SCIPY
+(1e-10; observed:
 ≤ 3e-14).
 """
 
@@ -19,8 +20,7 @@ from numpy.testing import assert_allclose
 from scipy.interpolate import make_interp_spline
 
 from planner.mj import mjtf
-
-RTOL_SCIPY = 1e-10
+from planner.tolerances import MJTF_MATCHES_SCIPY
 
 
 def scipy_spline(case):
@@ -47,7 +47,7 @@ def test_mjtf_equals_scipy_quintic_spline(make_case, n, d, rest):
         t = grid if r < 5 else dense_grid(case.times)
         expected = ref(t, r)
         scale = np.max(np.abs(expected))
-        assert_allclose(ours.eval(t, r), expected, rtol=0, atol=RTOL_SCIPY * scale,
+        assert_allclose(ours.eval(t, r), expected, rtol=0, atol=MJTF_MATCHES_SCIPY * scale,
                         err_msg=f"derivative {r}")
 
 

@@ -1,8 +1,8 @@
 """Two solvers, one answer: the banded state solve against the seed's coefficient-form QP
 (Eq. 3.9–3.14, a Drake MathematicalProgram) solved by Clarabel and by OSQP.
 
-Tolerance 1e-9 relative to the largest normalized coefficient: the QP is built in
-normalized units and solved to 1e-12 (Clarabel) or polished to an exact active-set KKT
+Tolerance MJTF_SOLVERS_AGREE (1e-9) relative to the largest normalized coefficient: the QP
+is built in normalized units and solved to 1e-12 (Clarabel) or polished to an exact active-set KKT
 solve (OSQP); the banded solve is exact to ~1e-14. Observed: ≤ 2e-11.
 """
 
@@ -13,11 +13,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from planner.mj import mjtf
+from planner.tolerances import MJTF_SOLVERS_AGREE
 
-RTOL_SOLVERS = 1e-9
 
-
-def assert_same_trajectory(a, b, rtol=RTOL_SOLVERS):
+def assert_same_trajectory(a, b, rtol=MJTF_SOLVERS_AGREE):
     assert_allclose(a.breaks, b.breaks, rtol=0, atol=0)
     scale = np.max(np.abs(b.coefficients))
     assert_allclose(a.coefficients, b.coefficients, rtol=0, atol=rtol * scale)
@@ -44,7 +43,7 @@ def test_qp_equals_banded_hard(make_case, solver, n, d, rest):
     assert banded.info.solver == "banded" and qp.info.solver == solver
     assert_same_trajectory(qp, banded)
     assert_allclose(qp.info.velocities, banded.info.velocities, rtol=0,
-                    atol=RTOL_SOLVERS * np.max(np.abs(banded.info.velocities)) + 1e-12)
+                    atol=MJTF_SOLVERS_AGREE * np.max(np.abs(banded.info.velocities)) + 1e-12)
 
 
 @pytest.mark.parametrize("solver", ["clarabel", "osqp"])
@@ -58,7 +57,7 @@ def test_qp_equals_banded_soft(make_case, rng, solver, n, rest):
               solver=solver)
     assert_same_trajectory(qp, banded)
     assert_allclose(qp.info.positions, banded.info.positions, rtol=0,
-                    atol=RTOL_SOLVERS * np.max(np.abs(case.points)))
+                    atol=MJTF_SOLVERS_AGREE * np.max(np.abs(case.points)))
 
 
 def test_auto_solver_is_banded_without_bounds_and_clarabel_with(make_case):
