@@ -33,6 +33,16 @@ class ComposeStallWarning(UserWarning):
     """
 
 
+def _undamped_decrease(h: np.ndarray, g: np.ndarray) -> float:
+    """The decrease ½ gᵀH⁻¹g the undamped Newton model predicts, or ∞ where H is not
+    positive definite (no convergence can be claimed from it)."""
+    try:
+        chol = np.linalg.cholesky(h)
+    except np.linalg.LinAlgError:
+        return np.inf
+    return 0.5 * float(g @ np.linalg.solve(chol.T, np.linalg.solve(chol, g)))
+
+
 def optimize_transitions(tau0, free, durations, points, start, end, tseg, vbar, norm2,
                          alphas, minimum):
     """Eq. 4.2 summed over the transitions, minimized over the log durations u = log τ of
@@ -100,7 +110,10 @@ def optimize_transitions(tau0, free, durations, points, start, end, tseg, vbar, 
                 damping = max(4 * damping, 1e-8)
         step_a = -np.linalg.solve(chol.T, np.linalg.solve(chol, ga))
         decrease = -0.5 * float(ga @ step_a)
-        if decrease <= 1e-15 * phi:
+        if decrease <= 1e-15 * phi and (damping == 0.0 or _undamped_decrease(ha, ga)
+                                        <= 1e-15 * phi):
+            # (a damped step predicts little because it is damped: convergence is
+            # judged on the undamped model, else the tiny step is tried as any other)
             if exact_model or np.max(np.abs(ga)) <= 1e-7 * phi:
                 status, success = "predicted decrease below tolerance", True
                 break

@@ -167,3 +167,31 @@ def test_a_transition_optimization_where_no_step_decreases_reports_a_stall(monke
     assert result.info["success"] is False and result.info["stalled"] is True
     assert result.info["status"].startswith("stalled")
     assert result.info["iterations"] < module.OPTIMIZE_MAX_ITERATIONS
+
+
+def test_a_damped_step_predicting_little_is_not_called_converged(monkeypatch):
+    """After refused steps the damping is large, so the damped step predicts almost no
+    decrease however far from a minimum the point is: convergence is judged on the
+    undamped model, and a point where no step is accepted stays a stall."""
+    import importlib
+
+    from planner.compose import ComposeStallWarning
+
+    module = importlib.import_module("planner.compose.optimize")
+    true_criterion = module.transition_criterion
+    calls = []
+
+    def never_lower_small_gradient(*args, **kwargs):
+        phi, second, grad, hess = true_criterion(*args, **kwargs)
+        calls.append(phi)
+        # A gradient of 1e-6 Φ: far from converged for the undamped Newton model (its
+        # predicted decrease ~1e-13 Φ), negligible for a step damped by 1e3.
+        grad = grad / np.max(np.abs(grad)) * 1e-6 * phi
+        return (phi + (1.0 if len(calls) > 1 else 0.0), second, grad, hess)
+
+    monkeypatch.setattr(module, "transition_criterion", never_lower_small_gradient)
+    items = [Item(primitive=line()), Item(primitive=line(), placement=Placement(
+        translation=[0.3, 0.1, 0]))]
+    with pytest.warns(ComposeStallWarning, match="no step decreases the criterion"):
+        result = compose(items, method="optimized")
+    assert result.info["success"] is False and result.info["stalled"] is True
