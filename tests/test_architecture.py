@@ -155,3 +155,15 @@ def test_ruff_passes():
     run = subprocess.run([_tool("ruff"), "check", "--no-cache", "planner", "tests", "tools",
                           "examples"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout[-4000:]
+
+
+def test_every_package_is_installed():
+    """pyproject's package list (setuptools, written out by hand) names every folder of
+    planner/ with an __init__.py, so a wheel (the README's first command) has them all."""
+    text = (ROOT / "pyproject.toml").read_text()
+    block = re.search(r"^packages = \[(.*?)\]", text, re.S | re.M)
+    assert block, "pyproject.toml lists no packages"
+    listed = set(re.findall(r'"([\w.]+)"', block.group(1)))
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in PACKAGE.rglob("__init__.py")}
+    assert found - listed == set(), f"not installed: {sorted(found - listed)}"
+    assert listed - found == {"planner.robots.models"}, sorted(listed - found)
