@@ -206,6 +206,12 @@ def test_malformed_orientations_are_named():
         KeyOrientations([0.0, 1.0, 1.0], KEYS[:3])
     with pytest.raises(InputError, match="one time per key"):
         KeyOrientations([0.0, 1.0], KEYS[:3])
+    with pytest.raises(InputError, match="not numeric"):
+        KeyOrientations(["0", "1", "2"], KEYS[:3])
+    with pytest.raises(InputError, match="one time per key"):
+        KeyOrientations([], quaternions=np.zeros((0, 4)))
+    with pytest.raises(InputError, match="two key orientations or more"):
+        KeyOrientations([0.5], KEYS[:1]).to_drake()
     with pytest.raises(InputError, match="interpolation"):
         KeyOrientations(TIMES, KEYS, interpolation="cubic")
     with pytest.raises(InputError, match="outside"):

@@ -222,15 +222,7 @@ class KeyOrientations:
         else:
             R, _ = rotation_matrices(rotations, f"{at}rotations")
             q = None
-            try:
-                t = np.array(times, dtype=float)
-            except (TypeError, ValueError):
-                raise InputError("not numeric", name=f"{at}times") from None
-            if t.ndim != 1 or t.size != R.shape[0] or t.size < 1:
-                raise InputError("need one time per key orientation", name=f"{at}times",
-                                 value=t.shape, valid=f"shape ({R.shape[0]},), n >= 1")
-            finite(t, f"{at}times")
-            increasing(t, f"{at}times")
+            t = _key_times(times, at, R.shape[0])
         if interpolation not in INTERPOLATIONS:
             raise InputError("unknown interpolation", name=f"{at}interpolation",
                              value=interpolation, valid=", ".join(INTERPOLATIONS))
@@ -316,19 +308,28 @@ class KeyOrientations:
                                         [RotationMatrix(R) for R in self.rotations])
 
 
+def _key_times(times, at: str, count: int | None = None) -> np.ndarray:
+    """Key times (k,), s: numeric, 1-D, at least one (``count`` of them when given, one
+    per key orientation), finite and strictly increasing (errors named ``at`` + field)."""
+    t = float_array(times, f"{at}times").copy()
+    if t.ndim != 1 or t.size < 1 or (count is not None and t.size != count):
+        raise InputError("need one time per key orientation", name=f"{at}times",
+                         value=t.shape, valid=f"shape ({'k' if count is None else count},), "
+                                              "k >= 1")
+    finite(t, f"{at}times")
+    increasing(t, f"{at}times")
+    return t
+
+
 def _key_quaternions(times, quaternions, at: str) -> tuple[np.ndarray, np.ndarray]:
     """Key times (k,) and unit quaternions (k, 4), checked (errors named ``at`` + field)
     and normalized."""
-    t = float_array(times, f"{at}times").copy()
+    t = _key_times(times, at)
     q = float_array(quaternions, f"{at}quaternions")
-    if t.ndim != 1 or t.size < 1:
-        raise InputError("must be a non-empty 1-D array", name=f"{at}times", value=t.shape)
     if q.shape != (t.size, 4):
         raise InputError("must have one (w, x, y, z) row per key time",
                          name=f"{at}quaternions", value=q.shape, valid=f"shape ({t.size}, 4)")
-    finite(t, f"{at}times")
     finite(q, f"{at}quaternions")
-    increasing(t, f"{at}times")
     norms = np.linalg.norm(q, axis=1)
     if np.any(np.abs(norms - 1) > QUATERNION_NORM_TOL):
         i = int(np.argmax(np.abs(norms - 1)))
