@@ -121,3 +121,11 @@ def test_the_registry_refuses_limits_a_model_file_carries():
             name=CLONE, model_file="fanuc_lrmate200ic.urdf", controller="fanuc",
             limits={"velocity": (1.0,) * 6}))
     assert CLONE not in registry.names()
+
+
+@pytest.mark.parametrize("entry", ["lrmate_clone", registry.RobotEntry(
+    name="", model_file="fanuc_lrmate200ic.urdf", controller="fanuc")], ids=["str", "no-name"])
+def test_the_registry_refuses_what_is_not_a_named_entry(entry):
+    with pytest.raises(InputError, match="must be a RobotEntry with a name"):
+        registry.register(entry)
+    assert "" not in registry.names() and CLONE not in registry.names()

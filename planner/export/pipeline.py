@@ -104,7 +104,9 @@ def export_plan(joint_trajectory, folder=None, *, name: str, force: bool = False
         if f not in FORMATS:
             raise InputError("unknown format", name=keys.get("formats", "formats"),
                              value=f, valid=", ".join(FORMATS), source=source)
-    for _, message, value, valid in format_problems(jt.robot_name, chosen)[:1]:
+    problems = format_problems(jt.robot_name, chosen)
+    if problems:
+        _, message, value, valid = problems[0]
         raise InputError(message, name=keys.get("formats", "formats"), value=value,
                          valid=valid, source=source)
     check_exportable(jt)

@@ -125,3 +125,16 @@ def test_export_writes_every_page_of_a_split_program(tmp_path):
     assert sorted(p.name for p in e.written) == sorted(
         ["HEY.ls", *pages, "trajectory.xml", "joints.csv", "limits.txt"])
     assert "no checked limit exceeded" in (tmp_path / "b" / "limits.txt").read_text()
+
+
+@pytest.mark.parametrize("formats, match", [
+    (["tp", "gif"], "unknown format"),
+    (["rapid", "xml"], "not a program for the fanuc_lrmate200ic controller"),
+], ids=["unknown", "other-controller"])
+def test_export_refuses_formats_it_cannot_write_before_any_work(tmp_path, formats, match):
+    jt = mapped("fanuc_lrmate200ic")
+    with pytest.raises(InputError, match=match) as caught:
+        export_plan(jt, tmp_path / "b", name="HEY", formats=formats,
+                    keys={"formats": "outputs.formats"}, source="show.yaml:40")
+    assert "outputs.formats" in str(caught.value) and "show.yaml:40" in str(caught.value)
+    assert not (tmp_path / "b").exists()
