@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _mj_problems import random_problem
 from scipy.interpolate import make_interp_spline
 
 from planner.mj import chord_times, mjtf, mjto, optimal_cost
@@ -61,13 +62,6 @@ def spread(g):
     return float(np.max(np.abs(g - g.mean())) / abs(g.mean()))
 
 
-def random_problem(rng, n, d, rest):
-    points = rng.normal(size=(n, d))
-    duration = rng.uniform(0.5, 3.0)
-    if rest:
-        return points, duration, None, None
-    return (points, duration, (rng.normal(size=d), rng.normal(size=d)),
-            (rng.normal(size=d), rng.normal(size=d)))
 
 
 def via_error(traj, times, points, extent_of):

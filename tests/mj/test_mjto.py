@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _mj_problems import random_problem
 from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
@@ -25,13 +26,6 @@ RTOL_COST = 1e-10
 ATOL_TIME = 1e-6  # times T
 
 
-def random_problem(rng, n, d, rest):
-    points = rng.normal(size=(n, d))
-    duration = rng.uniform(0.5, 3.0)
-    if rest:
-        return points, duration, None, None
-    return (points, duration, (rng.normal(size=d), rng.normal(size=d)),
-            (rng.normal(size=d), rng.normal(size=d)))
 
 
 # ------------------------------------------------------------- methods agree

@@ -1,5 +1,5 @@
-"""Paths shared by the RMR, mixed-IK and mapping tests (imported by module name: pytest puts
-this folder on sys.path, the tests folders having no __init__.py)."""
+"""Paths and helpers shared by the robots tests (imported by module name: pytest puts this
+folder on sys.path, the tests folders having no __init__.py)."""
 
 import functools
 
@@ -38,3 +38,12 @@ def wrist_path(q5_min, n=2001, duration=4.0):
     q = np.stack([0.5 * np.sin(0.5 * t), 0.3 + 0.2 * np.sin(0.3 * t), 0.2 * np.cos(0.25 * t),
                   0.3 + 0.1 * t, q5_min + 0.15 * (t - 2.0) ** 2, 0.5 * t], axis=1)
     return t, q
+
+
+def rotation_angle(R1, R2):
+    """The angle (rad) of R1ᵀ R2, for stacks of rotations (..., 3, 3)."""
+    A = np.swapaxes(R1, -1, -2) @ R2
+    s = 0.5 * np.linalg.norm(np.stack([A[..., 2, 1] - A[..., 1, 2], A[..., 0, 2] - A[..., 2, 0],
+                                       A[..., 1, 0] - A[..., 0, 1]], -1), axis=-1)
+    c = 0.5 * (np.trace(A, axis1=-2, axis2=-1) - 1)
+    return np.arctan2(s, c)

@@ -20,6 +20,7 @@ import functools
 
 import numpy as np
 import pytest
+from _paths import rotation_angle
 
 from planner import robots
 from planner.errors import InputError
@@ -47,12 +48,6 @@ def angle_diff(a, b):
     return np.abs(np.angle(np.exp(1j * (np.asarray(a) - b))))
 
 
-def rotation_angle(R1, R2):
-    A = np.swapaxes(R1, -1, -2) @ R2
-    s = 0.5 * np.linalg.norm(np.stack([A[..., 2, 1] - A[..., 1, 2], A[..., 0, 2] - A[..., 2, 0],
-                                       A[..., 1, 0] - A[..., 0, 1]], -1), axis=-1)
-    c = 0.5 * (np.trace(A, axis1=-2, axis2=-1) - 1)
-    return np.arctan2(s, c)
 
 
 def assert_round_trip(r, sol, X):
@@ -101,17 +96,26 @@ def accepts_rotation(R):
     return True
 
 
-@pytest.mark.parametrize("accepts", [accepts_pose, accepts_rotation], ids=["pose", "rotation"])
-def test_rigid_tol_orthonormality_boundary(accepts):
-    r = robot("abb_irb120")
-    X = r.fk(np.array([0.3, 0.2, -0.4, 0.5, 0.7, -0.2]))
+def abb_pose():
+    """A reachable pose of the ABB arm, whose rotation the rigidity tests perturb."""
+    return robot("abb_irb120").fk(np.array([0.3, 0.2, -0.4, 0.5, 0.7, -0.2]))
 
+
+def checker(accepts):
+    """R ↦ whether ``accepts`` takes R: as a rotation, or as the rotation of `abb_pose`."""
     def check(R):
         if accepts is accepts_pose:
-            Y = X.copy()
+            Y = abb_pose()
             Y[:3, :3] = R
-            return accepts(r, Y)
+            return accepts(robot("abb_irb120"), Y)
         return accepts(R)
+    return check
+
+
+@pytest.mark.parametrize("accepts", [accepts_pose, accepts_rotation], ids=["pose", "rotation"])
+def test_rigid_tol_orthonormality_boundary(accepts):
+    X = abb_pose()
+    check = checker(accepts)
 
     inside = sheared(X[:3, :3], INSIDE * RIGID_TOL / 2)
     outside = sheared(X[:3, :3], OUTSIDE * RIGID_TOL / 2)
@@ -127,15 +131,8 @@ def test_rigid_tol_orthonormality_boundary(accepts):
 def test_rigid_tol_determinant_boundary(accepts):
     """A uniform scale: |det − 1| = 1.5× the orthonormality error, so at ε = 0.45·RIGID_TOL
     the orthonormality test passes (0.9·RIGID_TOL) and only |det − 1| ≤ RIGID_TOL refuses."""
-    r = robot("abb_irb120")
-    X = r.fk(np.array([0.3, 0.2, -0.4, 0.5, 0.7, -0.2]))
-
-    def check(R):
-        if accepts is accepts_pose:
-            Y = X.copy()
-            Y[:3, :3] = R
-            return accepts(r, Y)
-        return accepts(R)
+    X = abb_pose()
+    check = checker(accepts)
 
     inside, det_only = scaled(X[:3, :3], 0.15 * RIGID_TOL), scaled(X[:3, :3], 0.45 * RIGID_TOL)
     assert max(rigidity(inside)) < 0.5 * RIGID_TOL
@@ -147,7 +144,7 @@ def test_rigid_tol_determinant_boundary(accepts):
 
 def test_rigid_tol_last_row_must_be_exact():
     r = robot("abb_irb120")
-    X = r.fk(np.array([0.3, 0.2, -0.4, 0.5, 0.7, -0.2]))
+    X = abb_pose()
     assert accepts_pose(r, X)
     for index, value in (((3, 0), 1e-300), ((3, 3), 1.0 + 2.0**-52)):
         Y = X.copy()

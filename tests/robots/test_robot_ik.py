@@ -5,6 +5,7 @@ import functools
 
 import numpy as np
 import pytest
+from _paths import rotation_angle
 
 from planner import robots
 from planner.robots.model.robot import BEYOND_LIMITS, OK, UNREACHABLE
@@ -19,12 +20,6 @@ def robot(name):
     return robots.load(name)
 
 
-def rotation_angle(R1, R2):
-    A = np.swapaxes(R1, -1, -2) @ R2
-    s = 0.5 * np.linalg.norm(np.stack([A[..., 2, 1] - A[..., 1, 2], A[..., 0, 2] - A[..., 2, 0],
-                                       A[..., 1, 0] - A[..., 0, 1]], -1), axis=-1)
-    c = 0.5 * (np.trace(A, axis1=-2, axis2=-1) - 1)
-    return np.arctan2(s, c)
 
 
 def random_q(r, n, seed):
