@@ -74,6 +74,7 @@ _LAZY = {
     "mixed_ik": "mapping.mixed_ik",
     "mixed_minimum_jerk": "mapping.mixed_mj",
     "pose": "kinematics.so3",
+    "Robot": "model.robot",
     "rotation_rpy": "kinematics.so3",
 }
 
@@ -100,10 +101,6 @@ def load(name):
 
 
 def __getattr__(name):
-    if name == "Robot":
-        from planner.robots.model.robot import Robot
-
-        return Robot
     if name in _LAZY:
         import importlib
 
