@@ -17,7 +17,7 @@ def export_stage(ctx) -> None:
         default_formats(jt.robot_name)
     if ctx.preview and "joints" not in formats:
         formats += ("joints",)      # the preview reads joints.csv
-    notes = [ctx.limit_text_extra] if getattr(ctx, "limit_text_extra", None) else []
+    notes = [ctx.limit_text_extra] if ctx.limit_text_extra else []
     notes += [f"note: {note}" for note in ctx.report.get("notes", ())]
     say(ctx, "exporting")
     export = export_plan(jt, name=show.program_name, timestamp=ctx.timestamp,
