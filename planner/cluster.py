@@ -89,8 +89,12 @@ def cluster(scheduler: str | None = None, workers: int | None = None, *,
         finally:
             client.close()
         return
-    local = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                         dashboard_address=None, silence_logs=40)
+    import dask
+
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_":
+                          None}):
+        local = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                             dashboard_address=None, silence_logs=40)
     try:
         client = Client(local, timeout=timeout)
         try:

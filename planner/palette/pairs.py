@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.errors import PlannerError
+
 #: A transition's last joints must equal B's entry joints within this, rad.
 ARRIVAL_TOLERANCE = 1e-6
 
@@ -133,6 +135,9 @@ def _setup(ctx):
 
     _CACHE.clear()
     dist = Distances(scene, ctx.contact_allowed, REACH)
+    if ctx.groups and dist.groups != tuple(ctx.groups):
+        raise PlannerError(f"this worker's clearance groups {dist.groups} differ from the "
+                           f"palette's {tuple(ctx.groups)} (another planner version?)")
     _CACHE[ctx.token] = (robot, Kinematics.of(robot), scene,
                          sweep_radii(robot, tool, dist.spans), dist)
     return _CACHE[ctx.token]
@@ -408,6 +413,13 @@ class Distances:
                     key = ("cell", 0, chain[moving[0]] if moving else 0)
                 k = groups.setdefault(key, len(groups))
             self.kind[(a, b)] = self.kind[(b, a)] = k
+        # The groups in a canonical order (sorted keys), not in the candidates' order,
+        # which follows the geometries' ids and differs between processes: the items'
+        # end clearances measured where the palette is prepared index the same groups
+        # in every worker.
+        renumber = {groups[key]: i for i, key in enumerate(sorted(groups))}
+        self.kind = {pair: (renumber[k] if k >= 0 else k) for pair, k in self.kind.items()}
+        groups = {key: renumber[k] for key, k in groups.items()}
         # The group of each pair by the geometries' integer ids (hashing Drake's
         # GeometryId objects cost more than the distance query itself), and the allowed
         # pairs filtered out of this context's queries (never measured: the same minima).

@@ -23,7 +23,9 @@ import numpy as np
 from planner.errors import InputError, PlannerError
 
 #: The palette's format (palette.json's ``format``; a palette of another is rebuilt).
-FORMAT = 1
+#: 2: the swept collision check reads the items' end clearances by group in one order
+#: (format 1 could pair a group's clearance with another group's motion bound).
+FORMAT = 2
 
 
 @dataclass
@@ -74,8 +76,9 @@ class PairContext:
             the contact_allowed body-name pairs as the show gives them.
         step: the joint samples' step, s; alpha: Eq. 4.2's α.
         ends: `planner.compose.pairwise.Ends` of the items; q_entry, q_exit: (K, 6);
-            item_ok: (K,) bool; entry_clear, exit_clear: (K, 3) the items' (self,
-            tool–cell, arm–cell) clearances at their first and last pose, m.
+            item_ok: (K,) bool; entry_clear, exit_clear: (K, G) the items' clearances
+            at their first and last pose per group of `pairs.Distances`, m.
+        groups: the groups' keys (`pairs.Distances.groups`), in the columns' order.
     """
 
     token: str
@@ -96,6 +99,7 @@ class PairContext:
     entry_clear: np.ndarray
     exit_clear: np.ndarray
     contact_allowed: tuple = field(default=())
+    groups: tuple = field(default=())
 
 
 def _digest(value) -> str:
@@ -273,5 +277,5 @@ def prepare(show, progress=None):
                              dtype=float),
         exit_clear=np.array([d.exit_clearance or (math.inf,) * groups for d in data],
                             dtype=float),
-        contact_allowed=tuple(allowed))
+        contact_allowed=tuple(allowed), groups=distances.groups)
     return items, data, context, options

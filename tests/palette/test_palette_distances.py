@@ -40,3 +40,41 @@ def test_distances_skip_the_allowed_pairs_and_keep_the_minima(tmp_path):
         assert all(dist.kind[(r.id_A, r.id_B)] >= 0 for r in own)
     assert allowed_seen > 0          # the pen touches the sheet at the items' ends
     assert np.array_equal(got, want)
+
+
+def _groups_in_a_new_process(ctx, queue):
+    from planner.palette.pairs import _setup
+
+    queue.put(_setup(ctx)[4].groups)
+
+
+def test_the_groups_are_the_same_in_every_process(tmp_path):
+    """The items' end clearances are measured where the palette is prepared and read by
+    the workers by column: the groups must be in one order in every process (the
+    candidates' order follows the geometries' ids, which differ between processes)."""
+    import multiprocessing
+
+    import pytest
+
+    from planner.errors import PlannerError
+    from planner.palette import pairs
+
+    path = tmp_path / "palette.yaml"
+    path.write_text(palette_text(), encoding="utf-8")
+    _, _, ctx, _ = prepare(load_show(path))
+    assert ctx.groups == tuple(sorted(ctx.groups)) and len(ctx.groups) > 3
+    spawn = multiprocessing.get_context("spawn")
+    queue = spawn.Queue()
+    proc = spawn.Process(target=_groups_in_a_new_process, args=(ctx, queue))
+    proc.start()
+    other = queue.get(timeout=120)
+    proc.join(timeout=30)
+    assert other == ctx.groups
+    assert _setup(ctx)[4].groups == ctx.groups
+    # a worker whose groups differ refuses the context rather than mixing columns
+    import dataclasses
+
+    pairs._CACHE.clear()
+    wrong = dataclasses.replace(ctx, token="other", groups=ctx.groups[::-1])
+    with pytest.raises(PlannerError, match="clearance groups"):
+        _setup(wrong)
