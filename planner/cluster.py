@@ -91,6 +91,9 @@ def cluster(scheduler: str | None = None, workers: int | None = None, *,
         return
     import dask
 
+    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers, which also fixes
+    # glibc's mmap threshold: numpy's large temporaries are then mapped and unmapped at
+    # every call (a palette's pairs took 9 % more CPU). Left to glibc's defaults here.
     with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_":
                           None}):
         local = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,

@@ -52,6 +52,18 @@ def test_the_local_cluster_has_the_workers_asked_for(client):
     assert len(client.scheduler_info()["workers"]) == 2
 
 
+def test_the_local_workers_keep_the_default_malloc_trimming(client):
+    """Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers, which fixes glibc's
+    mmap threshold: numpy's large temporaries are then mapped and unmapped at every call
+    (a palette's pairs took 9 % more CPU). The planner's own cluster leaves it unset."""
+    import os
+
+    if "MALLOC_TRIM_THRESHOLD_" in os.environ:
+        pytest.skip("MALLOC_TRIM_THRESHOLD_ is set in this environment")
+    seen = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    assert len(seen) == 2 and set(seen.values()) == {None}
+
+
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
 def test_bad_worker_counts_are_refused(bad):
     with pytest.raises(InputError, match="--workers"):
