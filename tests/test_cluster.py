@@ -2,11 +2,16 @@
 
 import math
 import operator
+import os
 
 import pytest
 
 from planner.cluster import check_scheduler, check_workers, cluster, run_tasks
 from planner.errors import InputError
+
+#: (read before any cluster starts: Dask's nanny writes its settings into this
+#: process's environment too)
+_TRIM_SET_BEFORE = "MALLOC_TRIM_THRESHOLD_" in os.environ
 
 
 @pytest.fixture(scope="module")
@@ -56,9 +61,7 @@ def test_the_local_workers_keep_the_default_malloc_trimming(client):
     """Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers, which fixes glibc's
     mmap threshold: numpy's large temporaries are then mapped and unmapped at every call
     (a palette's pairs took 9 % more CPU). The planner's own cluster leaves it unset."""
-    import os
-
-    if "MALLOC_TRIM_THRESHOLD_" in os.environ:
+    if _TRIM_SET_BEFORE:
         pytest.skip("MALLOC_TRIM_THRESHOLD_ is set in this environment")
     seen = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
     assert len(seen) == 2 and set(seen.values()) == {None}
