@@ -82,3 +82,35 @@ def test_a_branch_that_leaves_the_workspace_stops_with_its_sample():
     tracks = Tracks.build(X, result.q)
     _, _, end = tracks.follow(r, 0, result.q[0, 0], 0)
     assert 0 < end < 100
+
+
+def test_the_walk_unwraps_only_its_large_steps_exactly():
+    """`Tracks._path` (the turns of the steps of π or more, on the joints they move) gives
+    the same numbers as its definition (every step wrapped and summed, `_unwrapped`): on
+    solutions in (−π, π] that cross ±π, jump by several turns, step just below and above
+    the shortcut's threshold, and change label, from a start moved by whole turns."""
+    from planner.robots.kinematics.ik import wrap_angle
+    from planner.robots.mapping.tracking import _NO_WRAP
+
+    rng = np.random.default_rng(16)
+    N = 2000
+    step = rng.normal(0.0, 0.05, (N, 8, 6))
+    step[700, :, 2] = 5 * 2 * np.pi + 0.01           # five whole turns at once
+    step[900::10, :, 4] = np.pi - 0.5e-6             # |Δ| just below π, or just above
+    step[1100::10, :, 3] = np.pi - 2e-6              # once wrapped (the shortcut's edge)
+    step[1300, :, 1] = -np.pi                        # exactly π
+    Q = wrap_angle(np.cumsum(step, axis=0))
+    d = np.abs(np.diff(Q, axis=0))
+    assert ((d > np.pi) & (d < np.pi + 1e-6)).sum() > 10
+    assert ((d < np.pi) & (d >= _NO_WRAP)).sum() > 10
+    tracks = Tracks.build(np.zeros((N, 4, 4)), Q)
+    labels = np.zeros(N, dtype=np.int64)
+    labels[500:] = 3
+    labels[1500:] = 6
+    for lab in (labels, np.full(N, 5, dtype=np.int64)):
+        for i0, q0 in ((0, Q[0, lab[0]]), (250, Q[250, lab[250]] + 2 * np.pi)):
+            q, steps = tracks._path(i0, q0, lab[i0:])
+            ref, ref_steps = tracks._unwrapped(i0, q0, lab[i0:])
+            np.testing.assert_array_equal(q, ref)
+            np.testing.assert_array_equal(steps, ref_steps)
+            np.testing.assert_array_equal(steps, np.abs(np.diff(ref, axis=0)).max(axis=1))

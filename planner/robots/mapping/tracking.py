@@ -31,6 +31,11 @@ TWO_PI = 2.0 * np.pi
 #: Samples processed together when computing successors (keeps temporaries in cache).
 _CHUNK = 8192
 
+#: A step (rad) below which wrap_angle leaves it unchanged with a wide margin (π − 1e-6:
+#: (step − π)/2π stays above −1 by far more than its rounding): a walk whose steps are
+#: all smaller needs no unwrapping (`Tracks._path`).
+_NO_WRAP = np.pi - 1e-6
+
 
 @dataclass(frozen=True, eq=False)
 class Tracks:
@@ -147,11 +152,11 @@ class Tracks:
         stop = N if stop is None else stop
         singular = self.singular
         sing_next = self._singular_next()
-        runs_q, runs_lab = [], []
+        runs_q, runs_lab, runs_step = [], [], []
         i, qi, b = i0, np.asarray(q0, dtype=float), int(branch)
         end = stop
         while True:
-            labs = [b]
+            labs, counts = [b], [1]      # the run's labels, as (label, repeat) pairs
             j = i + 1
             failed = False
             if j < stop and singular[i] and not singular[j]:
@@ -160,13 +165,15 @@ class Tracks:
                     failed = True
                 else:
                     labs.append(b)
+                    counts.append(1)
                     j += 1
             while not failed and j < stop:
                 # Run of samples whose successor keeps label b, up to a change, a singular
                 # sample or the stop.
                 succ, nxt = self.successor(b)
                 k = min(int(nxt[j]), stop, int(sing_next[j]))
-                labs.extend([b] * (k - j))
+                labs.append(b)
+                counts.append(k - j)
                 j = k
                 if j >= stop or singular[j]:
                     break
@@ -175,10 +182,15 @@ class Tracks:
                     failed = True
                     break
                 labs.append(b)
+                counts.append(1)
                 j += 1
-            q_run = self._path(i, qi, np.asarray(labs))
+            lab_run = np.repeat(np.asarray(labs, dtype=np.int64), counts)
+            q_run, step_run = self._path(i, qi, lab_run)
+            if runs_q:     # the step from the previous run's last sample to this one
+                runs_step.append(np.abs(q_run[0] - runs_q[-1][-1]).max(keepdims=True))
             runs_q.append(q_run)
-            runs_lab.append(labs)
+            runs_lab.append(lab_run)
+            runs_step.append(step_run)
             if failed or j >= stop:
                 end = j if failed else stop
                 break
@@ -191,10 +203,10 @@ class Tracks:
                 end = j
                 break
             i, qi = j, prev + wrap(cands[b] - prev)
-        q = np.concatenate(runs_q)
-        labels = np.concatenate([np.asarray(x, dtype=np.int64) for x in runs_lab])
+        q = np.concatenate(runs_q) if len(runs_q) > 1 else runs_q[0]
+        labels = np.concatenate(runs_lab) if len(runs_lab) > 1 else runs_lab[0]
         if q.shape[0] > 1:
-            steps = np.abs(np.diff(q, axis=0)).max(axis=1)
+            steps = np.concatenate(runs_step) if len(runs_step) > 1 else runs_step[0]
             big = np.flatnonzero(steps > jump_threshold)
             if big.size:
                 end = i0 + int(big[0]) + 1
@@ -211,14 +223,61 @@ class Tracks:
             self._columns["singular_next"] = np.minimum.accumulate(nxt[::-1])[::-1][:N]
         return self._columns["singular_next"]
 
-    def _path(self, i0: int, q0: np.ndarray, labels: np.ndarray) -> np.ndarray:
-        """Joints of the walk i0, i0+1, … with the given labels, unwrapped from q0."""
+    def _path(self, i0: int, q0: np.ndarray,
+              labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joints of the walk i0, i0+1, … with the given labels, unwrapped from q0, (M, 6)
+        rad, and each step's largest joint change |Δq|, (M − 1,) rad.
+
+        The walk is g + 2πk: g the gathered solutions (g[0] = q0), k = round((est − g)/2π)
+        with est = q0 + the running sum of the wrapped steps. A step s is its own wrap
+        but for the turns c = ⌈(s − π)/2π⌉ that `wrap_angle` subtracts, so est − g is
+        −2π times the running sum of those turns up to the rounding of the sum (far below
+        π), and k is minus that running sum. A step smaller than `_NO_WRAP` has no turn:
+        only the (few) larger steps are computed, and k only on the joints they move."""
         M = labels.size
-        g = self.Q[i0 + np.arange(M), labels]
+        b = labels[0]
+        if labels[-1] == b and (labels == b).all():
+            g = self.Q[i0:i0 + M, b].copy()    # a slice: faster than a fancy gather
+        else:
+            g = self.Q[i0 + np.arange(M), labels]
+        g[0] = q0
+        if M < 2:
+            return g, np.zeros(0)
+        step = np.diff(g, axis=0)
+        np.abs(step, out=step)
+        for j in range(6):      # column by column: reductions over the short axis are slow
+            col = step[:, j]
+            big = np.flatnonzero(~(col < _NO_WRAP))
+            if not big.size:
+                continue
+            s = g[big + 1, j] - g[big, j]               # the signed steps
+            if np.isnan(s).any():                       # the general way
+                return self._unwrapped(i0, q0, labels)
+            turns = np.ceil((s - np.pi) * (1.0 / TWO_PI))   # as wrap_angle computes them
+            k = np.zeros(M)
+            k[big + 1] = -turns
+            k = np.cumsum(k)
+            g[:, j] = g[:, j] + TWO_PI * k
+            step[:, j] = np.abs(np.diff(g[:, j]))
+        return g, _row_max(step)
+
+    def _unwrapped(self, i0: int, q0: np.ndarray,
+                   labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`_path` by its definition (for walks through missing solutions)."""
+        g = self.Q[i0 + np.arange(labels.size), labels]
         g[0] = q0
         est = q0 + np.concatenate([np.zeros((1, 6)),
                                    np.cumsum(wrap(np.diff(g, axis=0)), axis=0)])
-        return g + TWO_PI * np.round((est - g) / TWO_PI)
+        q = g + TWO_PI * np.round((est - g) / TWO_PI)
+        return q, np.abs(np.diff(q, axis=0)).max(axis=1)
+
+
+def _row_max(a: np.ndarray) -> np.ndarray:
+    """a.max(axis=1) of an (M, 6) array, column by column (NaN propagates the same)."""
+    out = a[:, 0].copy()
+    for j in range(1, a.shape[1]):
+        np.maximum(out, a[:, j], out=out)
+    return out
 
 
 def _nearest(cands: np.ndarray, ref: np.ndarray) -> int:
