@@ -148,18 +148,27 @@ class Trajectory:
         s = np.clip((t - self.breaks[seg]) / h, 0.0, 1.0)[:, None]
         gathered = self.coefficients[seg]  # (len(t), degree+1, d)
         out = np.empty((len(orders), t.size, self.dim))
-        for k, derivative in enumerate(orders):
-            derivative = int(derivative)
-            coeffs = gathered
-            if derivative:
-                dmat = basis.derivative_matrix(self.degree, derivative)
-                coeffs = np.einsum("jk,tkd->tjd", dmat, gathered)
-            # Horner in s.
-            value = coeffs[:, -1, :].copy()
-            for j in range(self.degree - 1, -1, -1):
-                value = value * s + coeffs[:, j, :]
-            if derivative:
-                value /= (h**derivative)[:, None]
+        n = self.degree
+        for k, r in enumerate(orders):
+            r = int(r)
+            if r > n:
+                out[k] = 0.0
+                continue
+            # Horner in s over the coefficients of the r-th derivative in s, D c: row j
+            # is D[j, j + r] c[j + r] (one nonzero per row of D), the rows above n − r are
+            # zero (Horner's steps through them leave 0).
+            dmat = basis.derivative_matrix(n, r)
+
+            def row(j, r=r, dmat=dmat):
+                c = gathered[:, j + r, :]
+                return c * dmat[j, j + r] if r else c
+
+            value = row(n - r) if r else row(n).copy()
+            for j in range(n - r - 1, -1, -1):
+                value *= s
+                value += row(j)
+            if r:
+                value /= (h**r)[:, None]
             out[k] = value
         return out
 

@@ -30,6 +30,35 @@ def test_eval_shapes(traj, r):
     assert_allclose(traj(2.0, r), traj.eval(2.0, r), rtol=0, atol=0)
 
 
+@pytest.mark.parametrize("degree", [1, 3, 5, 7])
+def test_sampled_values_are_horner_on_the_derivative_matrix_exactly(rng, degree):
+    """Sampling takes row j of the derivative's coefficients D c as D[j, j + r] c[j + r]
+    (D has one nonzero per row) and skips the zero rows: the same numbers as Horner's
+    scheme on D c in full, to the last bit, for every order up to 5 (zero above the
+    degree), at many samples per segment and at a few times."""
+    from planner.mj import basis
+
+    breaks = np.cumsum(np.r_[0.3, rng.uniform(0.05, 0.5, 40)])
+    coefficients = rng.normal(0.0, 1.0, (40, degree + 1, 3)) * 10.0 ** rng.integers(
+        -3, 3, (40, degree + 1, 1))
+    traj = Trajectory(breaks, coefficients)
+    for t in (np.linspace(traj.start_time, traj.end_time, 5001),
+              np.array([traj.start_time, 1.0, traj.end_time])):
+        seg = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, 39)
+        h = traj.durations[seg]
+        s = np.clip((t - breaks[seg]) / h, 0.0, 1.0)[:, None]
+        values = traj._values(t, tuple(range(6)))
+        for r in range(6):
+            c = np.einsum("jk,tkd->tjd", basis.derivative_matrix(degree, r),
+                          coefficients[seg])
+            expected = c[:, -1, :].copy()
+            for j in range(degree - 1, -1, -1):
+                expected = expected * s + c[:, j, :]
+            expected = expected / (h ** r)[:, None] if r else expected
+            np.testing.assert_array_equal(values[r], expected)
+            np.testing.assert_array_equal(traj.eval(t, r), expected)
+
+
 @pytest.mark.parametrize("r", range(1, 6))
 def test_eval_derivatives_equal_finite_differences_of_the_previous_order(traj, r):
     """Inside the segments, derivative r is the central difference of derivative r-1
