@@ -114,3 +114,46 @@ def test_the_walk_unwraps_only_its_large_steps_exactly():
             np.testing.assert_array_equal(q, ref)
             np.testing.assert_array_equal(steps, ref_steps)
             np.testing.assert_array_equal(steps, np.abs(np.diff(ref, axis=0)).max(axis=1))
+
+
+@pytest.mark.parametrize("coupled", ["fanuc", "none", "inexact", "two"])
+def test_the_limit_gap_is_computed_where_a_limit_is_exceeded_with_the_same_numbers(coupled):
+    """The offline score's gap ‖q − saturate(q)‖, computed only on the samples beyond a
+    joint's or a coupled limit (or NaN), equals it on every sample to the last bit: with
+    FANUC's q3 − q2, with no coupled limit, with coefficients whose sum depends on its
+    order (computed on every sample) and with two coupled limits."""
+    import dataclasses
+
+    from planner.robots.mapping.tracking import _limit_gap
+    from planner.robots.model.limits import CoupledLimit
+
+    limits = robot("fanuc_lrmate200ic").limits
+    j3 = limits.coupled[0]
+    other = CoupledLimit(name="c", coefficients=[0.0, 0.0, 0.0, 2.0, 0.0, -0.5], lower=-1.0,
+                         upper=1.2, adjust=3)
+    limits = dataclasses.replace(limits, coupled={
+        "fanuc": (j3,), "none": (),
+        "inexact": (CoupledLimit(name="c", coefficients=[0.3, -0.7, 1.1, 0.2, -0.45, 0.9],
+                                 lower=-2.0, upper=2.5, adjust=2),),
+        "two": (j3, other)}[coupled])
+    rng = np.random.default_rng(7)
+    q = rng.uniform(-1.0, 1.0, (3000, 6)) * 0.6 * (limits.upper - limits.lower) \
+        + 0.5 * (limits.upper + limits.lower)
+    q[::7] *= 1.8                                     # beyond a joint's limit
+    q[3::11, 2] = q[3::11, 1] + j3.upper + 0.01       # beyond J3 − J2 alone
+    q[5::13, 2] = q[5::13, 1] + j3.lower              # on the coupled bound
+    q[17] = np.nan
+    expected = np.linalg.norm(q - limits.saturate(q), axis=1)
+    gap = _limit_gap(limits, q)
+    assert (gap[np.isfinite(gap)] > 0).sum() > 100 and (gap == 0).sum() > 100
+    np.testing.assert_array_equal(gap, expected)
+    # One sample beyond a coupled limit alone among a few (numpy sums the c·q of a single
+    # sample in another order than those of many).
+    inside = q[gap == 0][:40]
+    for c in limits.coupled:
+        for k in range(40):
+            few = inside.copy()
+            few[k] += (c.upper + 1e-3 * (k + 1) - c.value(few[k])) / c.coefficients[c.adjust] \
+                * (np.arange(6) == c.adjust)
+            np.testing.assert_array_equal(
+                _limit_gap(limits, few), np.linalg.norm(few - limits.saturate(few), axis=1))
