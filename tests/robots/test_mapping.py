@@ -327,3 +327,27 @@ def test_the_tcp_acceleration_is_checked_against_1_g_by_default():
     assert info.value.joint is None and "TCP acceleration" in str(info.value)
     with pytest.raises(InputError):
         Limits.of(r, tcp_acceleration=-1.0)
+
+
+def test_the_mapping_runs_blas_at_one_thread_with_the_same_numbers():
+    """map_trajectory holds BLAS at one thread while it maps (seen from inside, through the
+    orientation it calls), and gives the same numbers, to the last bit, as the mapping run
+    at BLAS's own thread count (a path long enough for OpenBLAS to share out its products
+    between threads, where there are several)."""
+    from threadpoolctl import threadpool_info
+
+    name = "fanuc_lrmate200ic"
+    pos, ori = show(name, n=6, duration=10.0)
+    seen = []
+
+    def orientation(t):
+        seen.append({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+        return ori.eval(np.clip(t, 0.0, 10.0)).R
+
+    r = robot(name)
+    jt = map_trajectory(r, pos, orientation)
+    assert seen and all(threads == {1} for threads in seen)
+    free = getattr(map_trajectory, "__wrapped__", map_trajectory)(r, pos, orientation)
+    for field in ("q", "qd", "qdd", "tau", "position_error", "rotation_error", "condition",
+                  "branch", "errors"):
+        np.testing.assert_array_equal(getattr(jt, field), getattr(free, field))

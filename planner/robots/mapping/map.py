@@ -36,11 +36,13 @@ cap, where q̇ and q̈ are central differences of q.
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner._blas import single_blas_thread
 from planner._checks import positive
 from planner.errors import InputError, LimitError, SingularityError, UnreachableError
 from planner.robots import validate
@@ -139,6 +141,22 @@ class JointTrajectory:
         return "\n".join(lines)
 
 
+def _at_one_blas_thread(mapping):
+    """``mapping`` run with BLAS held at one thread (`planner._blas.single_blas_thread`).
+    Its large products over every sample (poses, coupled limits) woke OpenBLAS's second
+    thread: on a busy 2-CPU machine the page's mapping took 1.9 s of CPU instead of 1.5 s.
+    The numbers are the same (the threads share out the products' outputs, each summed
+    whole by one thread; tested)."""
+
+    @functools.wraps(mapping)
+    def run(*args, **kwargs):
+        with single_blas_thread():
+            return mapping(*args, **kwargs)
+
+    return run
+
+
+@_at_one_blas_thread
 def map_trajectory(robot, position, orientation, *, dt: float = DEFAULT_DT,
                    ik: str = "analytic", branch="offline", q_start=None,
                    limits: Limits | None = None, on_limit: str = "report",
