@@ -280,40 +280,6 @@ def _row_max(a: np.ndarray) -> np.ndarray:
     return out
 
 
-def _limit_gap(limits, q: np.ndarray) -> np.ndarray:
-    """‖q − limits.saturate(q)‖ per sample of q (M, 6), (M,) rad: the same numbers,
-    computed only on the samples beyond some limit (and NaN ones). Elsewhere saturating
-    moves nothing: the gap is 0.
-
-    Exact when each coupled limit's value c·q has the same bits however it is summed
-    (`_exact_sum`, e.g. FANUC's q3 − q2: at most two nonzero coefficients, each a power of
-    two), whether of all the samples or of some; otherwise computed on all of them."""
-    if limits.lower is None or not all(_exact_sum(c.coefficients) for c in limits.coupled):
-        return np.linalg.norm(q - limits.saturate(q), axis=1)
-    beyond = np.zeros(q.shape[0], dtype=bool)
-    for j in range(q.shape[1]):     # column by column: faster than over the short axis
-        col = q[:, j]
-        beyond |= ~(col >= limits.lower[j])
-        beyond |= col > limits.upper[j]
-    for c in limits.coupled:
-        v = c.value(q)
-        beyond |= ~(v >= c.lower)
-        beyond |= v > c.upper
-    gap = np.zeros(q.shape[0])
-    rows = np.flatnonzero(beyond)
-    if rows.size:
-        sub = q[rows]
-        gap[rows] = np.linalg.norm(sub - limits.saturate(sub), axis=1)
-    return gap
-
-
-def _exact_sum(coefficients: np.ndarray) -> bool:
-    """Whether c·q is one rounding of exact terms in any order: at most two nonzero
-    coefficients, each a power of two (±1 among them)."""
-    nonzero = coefficients[coefficients != 0]
-    return nonzero.size <= 2 and bool(np.all(np.abs(np.frexp(nonzero)[0]) == 0.5))
-
-
 def _nearest(cands: np.ndarray, ref: np.ndarray) -> int:
     """Index of the candidate (8, 6) nearest to ref modulo 2π, or −1 if none exists."""
     d = np.linalg.norm(wrap(cands - ref), axis=-1)
@@ -377,7 +343,7 @@ def choose_start(robot, times: np.ndarray, tracks: Tracks, q_start: np.ndarray, 
         paths[int(b)] = (q, labels, end)
         if end < N:
             continue
-        gap = _limit_gap(robot.limits, q)
+        gap = np.linalg.norm(q - robot.limits.saturate(q), axis=1)
         errors[b] = 0.5 * float(np.sum(0.5 * (gap[1:] + gap[:-1]) * np.diff(times)))
     if not np.isfinite(errors).any():
         return StartChoice(branch=-1, errors=errors, paths=paths)
