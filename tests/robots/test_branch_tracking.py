@@ -114,3 +114,35 @@ def test_the_walk_unwraps_only_its_large_steps_exactly():
             np.testing.assert_array_equal(q, ref)
             np.testing.assert_array_equal(steps, ref_steps)
             np.testing.assert_array_equal(steps, np.abs(np.diff(ref, axis=0)).max(axis=1))
+
+
+def test_successors_are_the_nearest_solutions_where_two_configurations_cross():
+    """`Tracks._successors` (its shortcut: a solution is its own successor when its step is
+    below half the distance to every other solution) gives, for every solution of every
+    sample, the nearest solution of the next sample modulo 2π: on solutions with the
+    structure of the closed form (wrist partners (q4 + π, −q5, q6 + π), two arm
+    configurations that cross each other, joints crossing ±π) and steps of 0.02 rad."""
+    from planner.robots.kinematics.ik import wrap_angle
+
+    rng = np.random.default_rng(5)
+    N = 3000
+    t = np.linspace(-1.0, 1.0, N)[:, None]
+    arm = np.cumsum(rng.normal(0.0, 0.02, (N, 4, 3)), axis=0) + rng.uniform(-3, 3, (4, 3))
+    arm[:, 1] = arm[:, 0] + 0.05 * t * np.array([1.0, -0.6, 0.4])   # crosses arm 0
+    wrist = np.cumsum(rng.normal(0.0, 0.02, (N, 4, 3)), axis=0) + rng.uniform(-3, 3, (4, 3))
+    wrist[..., 1] = 0.6 + 0.3 * np.sin(np.arange(N) / 200.0)[:, None]  # away from q5 = 0
+    Q = np.empty((N, 8, 6))
+    Q[:, 0::2, :3] = Q[:, 1::2, :3] = arm
+    Q[:, 0::2, 3:] = wrist
+    Q[:, 1::2, 3:] = wrist * np.array([1.0, -1.0, 1.0]) + np.array([np.pi, 0.0, np.pi])
+    Q = wrap_angle(Q)
+    Q[1200:1300, 6] = np.nan                          # a configuration out of reach
+    succ = Tracks.build(np.zeros((N, 4, 4)), Q)._successors(np.arange(8))
+    d = wrap_angle(np.where(np.isnan(Q), 1e6, Q)[1:, None] - Q[:-1, :, None])  # (N-1, c, b)
+    d2 = np.einsum("ncbj,ncbj->ncb", d, d)
+    d2[np.broadcast_to(np.isnan(Q[1:, None, :, 0]), d2.shape)] = np.inf
+    expected = np.argmin(d2, axis=2)
+    gone = np.isnan(Q[:-1, :, 0]) | ~np.isfinite(d2.min(axis=2))
+    expected[gone] = -1
+    assert (expected[~gone] != np.arange(8)).sum() > 20   # the crossing swaps 0 and 1
+    np.testing.assert_array_equal(succ[1:], expected)

@@ -109,19 +109,18 @@ class Tracks:
             step = np.diff(Q, axis=0)
         else:
             step = Q[1:, cols] - Q[:-1, cols]
-        step = wrap(step)
+        # unwrapped: |Δ| ≥ its wrap, d_self only larger (the shortcut stays a sufficient test)
         d_self = np.sqrt(np.einsum("ncj,ncj->nc", step, step))
         with np.errstate(invalid="ignore"):
             own = 2.0 * d_self < gap[1:, cols >> 1]
         succ[1:] = cols
         todo = np.argwhere(~own)  # (k, 2): sample − 1, column index; NaN cases land here
         if todo.size:
-            far = np.where(np.isnan(Q), 1e6, Q)  # never nearest while a real one exists
             i = todo[:, 0] + 1
             c = cols[todo[:, 1]]
             for a in range(0, i.size, _CHUNK):
                 ii, cc = i[a:a + _CHUNK], c[a:a + _CHUNK]
-                d = wrap(far[ii] - far[ii - 1, cc][:, None, :])  # (k, 8, 6)
+                d = wrap(_far(Q[ii]) - _far(Q[ii - 1, cc])[:, None, :])  # (k, 8, 6)
                 d2 = np.einsum("kbj,kbj->kb", d, d)
                 d2[missing[ii]] = np.inf
                 best = np.argmin(d2, axis=1)
@@ -278,6 +277,12 @@ def _row_max(a: np.ndarray) -> np.ndarray:
     for j in range(1, a.shape[1]):
         np.maximum(out, a[:, j], out=out)
     return out
+
+
+def _far(q: np.ndarray) -> np.ndarray:
+    """q with its missing solutions (NaN) at 1e6 rad: never nearest while a real one
+    exists."""
+    return np.where(np.isnan(q), 1e6, q)
 
 
 def _nearest(cands: np.ndarray, ref: np.ndarray) -> int:
