@@ -128,9 +128,12 @@ def test_successors_are_the_nearest_solutions_where_two_configurations_cross():
     N = 3000
     t = np.linspace(-1.0, 1.0, N)[:, None]
     arm = np.cumsum(rng.normal(0.0, 0.02, (N, 4, 3)), axis=0) + rng.uniform(-3, 3, (4, 3))
-    arm[:, 1] = arm[:, 0] + 0.05 * t * np.array([1.0, -0.6, 0.4])   # crosses arm 0
     wrist = np.cumsum(rng.normal(0.0, 0.02, (N, 4, 3)), axis=0) + rng.uniform(-3, 3, (4, 3))
     wrist[..., 1] = 0.6 + 0.3 * np.sin(np.arange(N) / 200.0)[:, None]  # away from q5 = 0
+    # Arm configuration 1 crosses configuration 0 (arm and wrist), each with its own steps.
+    arm[:, 1] = arm[:, 0] + 0.05 * t * np.array([1.0, -0.6, 0.4]) \
+        + np.cumsum(rng.normal(0.0, 0.01, (N, 3)), axis=0) * np.abs(t)
+    wrist[:, 1] = wrist[:, 0] + 0.05 * t * np.array([0.5, 0.3, -0.8])
     Q = np.empty((N, 8, 6))
     Q[:, 0::2, :3] = Q[:, 1::2, :3] = arm
     Q[:, 0::2, 3:] = wrist
@@ -144,5 +147,5 @@ def test_successors_are_the_nearest_solutions_where_two_configurations_cross():
     expected = np.argmin(d2, axis=2)
     gone = np.isnan(Q[:-1, :, 0]) | ~np.isfinite(d2.min(axis=2))
     expected[gone] = -1
-    assert (expected[~gone] != np.arange(8)).sum() > 20   # the crossing swaps 0 and 1
+    assert ((expected != np.arange(8)) & ~gone).sum() > 20    # the crossing swaps them
     np.testing.assert_array_equal(succ[1:], expected)
