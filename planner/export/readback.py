@@ -166,15 +166,15 @@ def parse_rapid(module) -> Program:
 def parse_xml(data: bytes):
     """(dt s, tf s, times (N,) s, joints (N, 6) degrees) of a Fig. 7.10 XML file.
 
-    A file exactly as `planner.export.files.format_xml` writes it (`_XML_AS_WRITTEN`: its
-    declaration, elements, attributes in order, plain decimal numbers, nothing else) is
-    read by its pattern, 2–3 times faster; any other by the XML parser. Both give the
-    same numbers."""
-    whole = _XML_AS_WRITTEN.fullmatch(data) if isinstance(data, bytes) else None
-    if whole is not None:
-        values = np.fromstring(b" ".join(whole.group(3).split(b'"')[1::2]).decode(),
-                               sep=" ").reshape(-1, len(_XML_POINT))
-        return float(whole.group(1)), float(whole.group(2)), values[:, 0], values[:, 1:]
+    A file exactly as `planner.export.files.format_xml` writes it is read without the XML
+    parser (`_read_as_written`, 3–4 times faster): its numbers are read from between its
+    quotes and the file must then be, byte for byte, what `format_xml` writes of those
+    numbers (`planner.export.files.xml_document`: a well-formed document of the planner's
+    elements and attributes, nothing else). Any other file is read by the XML parser.
+    Both give the same numbers."""
+    fast = _read_as_written(data) if isinstance(data, bytes) else None
+    if fast is not None:
+        return fast
     from lxml import etree
 
     root = etree.fromstring(data)
@@ -190,13 +190,66 @@ def parse_xml(data: bytes):
 
 _XML_POINT = ("t", "q1", "q2", "q3", "q4", "q5", "q6")
 _XML_NUMBER = rb'-?[0-9]+\.[0-9]+'
-#: trajectory.xml exactly as written: a well-formed document whose numbers are the
-#: quoted values in order (groups: dt, tf, the point lines).
-_XML_AS_WRITTEN = re.compile(
-    rb"<\?xml version='1\.0' encoding='UTF-8'\?>\n<trajectory>\n"
-    rb'  <data dt="(' + _XML_NUMBER + rb')" tf="(' + _XML_NUMBER + rb')"/>\n((?:  <point '
-    + b" ".join(k.encode() + b'="' + _XML_NUMBER + b'"' for k in _XML_POINT)
-    + rb'/>\n)*)</trajectory>\n')
+#: trajectory.xml's first lines as written (groups: dt, tf).
+_XML_HEAD = re.compile(rb"<\?xml version='1\.0' encoding='UTF-8'\?>\n<trajectory>\n"
+                       rb'  <data dt="(' + _XML_NUMBER + rb')" tf="(' + _XML_NUMBER +
+                       rb')"/>\n')
+_XML_TAIL = b"</trajectory>\n"
+#: The longest number read from between quotes without the XML parser (characters).
+_XML_WIDTH = 15
+
+
+def _read_as_written(data: bytes):
+    """`parse_xml`'s result for a file exactly as `format_xml` writes it, else ``None``.
+
+    The point lines' numbers are the text between their quotes (14 quotes a line), each
+    read as an integer of its digits over a power of ten (both exact in binary, so the
+    quotient is the correctly rounded number, as ``float`` reads it); the file must then
+    equal `planner.export.files.xml_document` of the numbers read, which proves that
+    they are all of it and written as `format_xml` writes them."""
+    from planner.export.files import xml_document
+
+    head = _XML_HEAD.match(data)
+    if head is None or not data.endswith(_XML_TAIL):
+        return None
+    body = np.frombuffer(data, dtype=np.uint8)[head.end():len(data) - len(_XML_TAIL)]
+    quotes = np.flatnonzero(body == ord('"'))
+    per_line = 2 * len(_XML_POINT)
+    if quotes.size % per_line:
+        return None
+    start, end = quotes[0::2] + 1, quotes[1::2]
+    width = end - start
+    if width.size and not (width.min() >= 3 and width.max() <= _XML_WIDTH):
+        return None
+    values = _decimals(body, end, width).reshape(-1, len(_XML_POINT))
+    dt, tf = float(head.group(1)), float(head.group(2))
+    if xml_document(dt, tf, values[:, 0], values[:, 1:]) != data:
+        return None
+    return dt, tf, values[:, 0], values[:, 1:]
+
+
+def _decimals(text: np.ndarray, end: np.ndarray, width: np.ndarray) -> np.ndarray:
+    """The numbers ``-?[0-9]+.[0-9]+`` of the bytes ``text`` ending before ``end`` (K,)
+    and ``width`` (K,) characters long (≤ `_XML_WIDTH`: the digits' integer is below
+    2**53); nonsense (any number) for other text, which the caller's comparison refuses.
+    Read a column of characters at a time, from the right."""
+    mantissa = np.zeros(end.size, dtype=np.int64)
+    scale = np.ones(end.size, dtype=np.int64)
+    places = np.full(end.size, -1)
+    negative = np.zeros(end.size, dtype=bool)
+    for j in range(int(width.max(initial=0))):
+        c = np.where(j < width, text[np.maximum(end - 1 - j, 0)], ord("0"))
+        dot, minus = c == ord("."), c == ord("-")
+        places[dot & (places < 0)] = j
+        negative |= minus
+        mantissa += np.where(dot | minus, 0, c.astype(np.int64) - ord("0")) * scale
+        scale = np.where(dot, scale, scale * 10)
+    value = mantissa / _POWERS[np.maximum(places, 0)]
+    return np.where(negative, -value, value)
+
+
+#: 10**k, k = 0 … `_XML_WIDTH` (exact in binary).
+_POWERS = np.array([float(10 ** k) for k in range(_XML_WIDTH + 1)])
 
 
 JOINT_COLUMNS = ("t", "q1", "q2", "q3", "q4", "q5", "q6")

@@ -55,7 +55,7 @@ def test_nan_and_bad_shapes_are_refused():
 
 def test_the_xml_as_written_is_read_without_the_parser_to_the_same_numbers(arm,
                                                                          monkeypatch):
-    # trajectory.xml exactly as format_xml writes it is read by its pattern (2–3 times
+    # trajectory.xml exactly as format_xml writes it is read without the parser (3–4 times
     # faster than the XML parser): the same numbers; anything else goes to the parser.
     jt = mapped(arm)
     data = format_xml(jt.times, jt.q - 0.3)
@@ -92,3 +92,67 @@ def test_joints_csv_is_the_text_of_savetxt():
                delimiter=",")
     body = format_joints_csv(t, q).split("\n", 2)[2]
     assert body == buf.getvalue().replace("-0.000000000", "0.000000000")
+
+
+def _per_row_xml(times, q) -> bytes:
+    """trajectory.xml formatted one row at a time with ``%`` (the reference text)."""
+    rel = times - times[0]
+    dt = float(np.median(np.diff(times))) if times.size > 1 else 0.0
+    row = ('  <point t="%.6f" q1="%.4f" q2="%.4f" q3="%.4f" q4="%.4f" q5="%.4f" '
+           'q6="%.4f"/>')
+    lines = ["<?xml version='1.0' encoding='UTF-8'?>", "<trajectory>",
+             f'  <data dt="{dt:.6f}" tf="{rel[-1]:.6f}"/>']
+    lines += [row % tuple(r) for r in np.column_stack([rel, np.degrees(q)]).tolist()]
+    lines.append("</trajectory>\n")
+    return "\n".join(lines).encode("utf-8")
+
+
+def test_the_xml_numbers_are_the_text_of_percent_formatting():
+    # the vectorized formatter gives the bytes of "%.4f" per value, halves (rounded to
+    # even on the exact binary value), values within an ulp of a half, -0.0000 and
+    # values of 10,000 or more (formatted per row) included
+    rng = np.random.default_rng(7)
+    n = 4000
+    t = 12.5 + np.arange(n) * 1e-3
+    deg = rng.uniform(-400, 400, (n, 6))
+    deg[:300] = np.round(deg[:300], 4) + 0.00005                 # near halves
+    deg[300:600] = rng.integers(-64000, 64000, (300, 6)) / 32.0   # exact halves
+    deg[600:610] = rng.uniform(-1e-6, 1e-6, (10, 6))              # ±0.0000
+    deg[610] = -0.0
+    deg[611] = [0.03125, -0.03125, 0.00005, 0.00015, 9999.99994, -9999.99994]
+    q = np.radians(deg)
+    assert format_xml(t, q) == _per_row_xml(t, q)
+    big = q.copy()
+    big[5, 2] = np.radians(12345.0)                                # beyond the tables
+    assert format_xml(t, big) == _per_row_xml(t, big)
+    assert b'q3="12345.0000"' in format_xml(t, big)
+
+
+def test_the_xml_as_written_read_without_the_parser_is_compared_with_its_writing(
+        monkeypatch):
+    # a file whose every number reads well but that is not byte for byte what
+    # format_xml writes of them (another attribute name, a leading zero, a plus sign,
+    # an exponent, two points, a space more) is read by the XML parser, never by the
+    # quotes alone
+    t = np.arange(50) * 1e-3
+    q = np.radians(np.random.default_rng(3).uniform(-90, 90, (50, 6)))
+    data = format_xml(t, q)
+    line = data.split(b"\n")[3]
+    value = line.split(b'"')[3]                       # q1 of the first point
+    variants = [data.replace(b' q1="', b' q7="', 1),
+                data.replace(b'q1="' + value, b'q1="0' + value, 1),
+                data.replace(b'q1="' + value, b'q1="+' + value.lstrip(b"-"), 1),
+                data.replace(b'q1="' + value, b'q1="' + value + b"e0", 1),
+                data.replace(b' q2="', b'  q2="', 1)]
+    seen, real = [], etree.fromstring
+    monkeypatch.setattr(etree, "fromstring",
+                        lambda *a, **k: seen.append(1) or real(*a, **k))
+    for k, variant in enumerate(variants):
+        assert variant != data
+        try:
+            parse_xml(variant)
+        except Exception:                             # noqa: BLE001 — the parser's error
+            pass
+        assert len(seen) == k + 1, variant.split(b"\n")[3]
+    parse_xml(data)
+    assert len(seen) == len(variants)
