@@ -88,16 +88,24 @@ def xml_document(dt: float, tf: float, rel, deg) -> bytes:
 def _point_lines(columns) -> bytes | None:
     """The ``<point .../>`` lines of the columns (t, q1…q6), or ``None`` when a value is
     beyond `_fixed_columns`' range."""
+    names = [name for name, _ in XML_POINT]
+    seps = [f'  <point {names[0]}="'] + [f'" {name}="' for name in names[1:]]
+    return _rows(columns, [d for _, d in XML_POINT], seps, '"/>\n')
+
+
+def _rows(columns, decimals, seps, end: str) -> bytes | None:
+    """The text of rows ``seps[0] x_0 seps[1] x_1 … end``, each x_k ``"%.{decimals[k]}f"``
+    of column k (N,) (`_fixed_columns`), or ``None`` when a value is beyond its range."""
     n = columns[0].size
     parts = []
-    for (name, decimals), values in zip(XML_POINT, columns, strict=True):
-        lead = "  <point " if name == "t" else '" '
-        parts.append(_constant(f'{lead}{name}="', n))
-        digits = _fixed_columns(values, decimals)
-        if digits is None:
+    for sep, digits, values in zip(seps, decimals, columns, strict=True):
+        if sep:
+            parts.append(_constant(sep, n))
+        blocks = _fixed_columns(values, digits)
+        if blocks is None:
             return None
-        parts += digits
-    parts.append(_constant('"/>\n', n))
+        parts += blocks
+    parts.append(_constant(end, n))
     if not n:
         return b""
     text = np.concatenate(parts, axis=1).ravel()
@@ -160,7 +168,10 @@ def format_joints_csv(times, q, *, robot_name: str | None = None) -> str:
     buf.write(f"# t: s from the start; q1..q6: rad, model convention{who}\n")
     buf.write("t,q1,q2,q3,q4,q5,q6\n")
     data = np.column_stack([t - t[0], q])
-    # np.savetxt's text (the same format per row), without its per-row calls
-    row = ",".join(["%.6f"] + ["%.9f"] * 6) + "\n"
-    buf.write("".join(map(row.__mod__, map(tuple, data.tolist()))))
+    # np.savetxt's text (the same format per row), by columns (`_rows`)
+    text = _rows(list(data.T), [6] + [9] * 6, [""] + [","] * 6, "\n")
+    if text is None:
+        row = ",".join(["%.6f"] + ["%.9f"] * 6) + "\n"
+        text = "".join(map(row.__mod__, map(tuple, data.tolist()))).encode()
+    buf.write(text.decode())
     return buf.getvalue().replace("-0.000000000", "0.000000000")

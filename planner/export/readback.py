@@ -84,6 +84,9 @@ def parse_tp(program) -> Program:
                        sum((p.zones for p in parts), ()), parts[0].approach,
                        (main["name"], *pages))
     s = _sections(program)
+    fast = _tp_as_written(s)
+    if fast is not None:
+        return fast
     durations, zones, refs, approach = [], [], [], ""
     for k, line in enumerate(s["mn"].split("\n"), start=1):
         m = _TP_MOVE.fullmatch(line)
@@ -114,6 +117,46 @@ def parse_tp(program) -> Program:
                          value=exc.args[0]) from None
     return Program(np.array(durations, dtype=np.int64), joints, tuple(zones), approach,
                    (s["name"],))
+
+
+#: A position block exactly as `planner.export.tp` writes it (J1…J6 in order, as
+#: `_TP_J_AS_WRITTEN` reads them; groups: P, J1, …, J6).
+_TP_BLOCK = re.compile(_TP_POS.pattern.replace("(.*?)", _TP_J_AS_WRITTEN.pattern))
+
+
+def _tiles(pattern: re.Pattern, text: str) -> list | None:
+    """The groups of each match of ``pattern`` when ``text`` is nothing but its matches,
+    one a line (a last newline allowed), else ``None``."""
+    out, at = [], 0
+    for m in pattern.finditer(text):
+        if m.start() != at or (m.end() < len(text) and text[m.end()] != "\n"):
+            return None
+        out.append(m.groups())
+        at = m.end() + 1
+    return out if out and at >= len(text) else None
+
+
+def _tp_as_written(s: dict) -> Program | None:
+    """`parse_tp`'s `Program` of one program's sections ``s`` when its /MN and /POS
+    sections are exactly as `planner.export.tp` writes them (every line a `_TP_MOVE`,
+    every block a `_TP_BLOCK`, nothing else): the numbers `parse_tp` reads line by line
+    and block by block, read in one pass of each section; ``None`` otherwise (then read
+    line by line, naming what is wrong)."""
+    moves = _tiles(_TP_MOVE, s["mn"])            # (line, P, speed, unit, zone) each
+    blocks = _tiles(_TP_BLOCK, s["pos"])         # (P, J1, …, J6) each
+    if moves is None or blocks is None or \
+            [int(m[0]) for m in moves] != list(range(1, len(moves) + 1)):
+        return None
+    row = {int(b[0]): k for k, b in enumerate(blocks)}   # the last of a P, as parse_tp
+    try:
+        take = [row[int(m[1])] for m in moves]
+    except KeyError:
+        return None
+    values = np.array([b[1:] for b in blocks], dtype=float).reshape(-1, 6)
+    approach = next((m[2] + "%" for m in reversed(moves) if m[3] == "%"), "")
+    durations = [0 if m[3] == "%" else int(m[2]) for m in moves]
+    return Program(np.array(durations, dtype=np.int64), values[take],
+                   tuple(m[4] for m in moves), approach, (s["name"],))
 
 
 _R_TARGET = re.compile(r"  CONST jointtarget (jt\d+) := \[\[([^\]]*)\],\[([^\]]*)\]\];")

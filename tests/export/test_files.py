@@ -156,3 +156,22 @@ def test_the_xml_as_written_read_without_the_parser_is_compared_with_its_writing
         assert len(seen) == k + 1, variant.split(b"\n")[3]
     parse_xml(data)
     assert len(seen) == len(variants)
+
+
+def test_joints_csv_numbers_near_halves_and_large_are_the_text_of_savetxt():
+    # joints.csv by columns: values within an ulp of a half of the last digit rounded as
+    # "%.9f" rounds them, a value beyond the digit tables (per row) too
+    import io
+
+    rng = np.random.default_rng(8)
+    t = np.arange(300) * 1e-3
+    q = rng.normal(0, 2, (300, 6))
+    q[:100] = np.round(q[:100], 9) + 5e-10
+    q[100:120] = rng.integers(-2 ** 20, 2 ** 20, (20, 6)) / 2 ** 11
+    q[150, 4] = 12345.678
+    for values in (q[:149], q):
+        buf = io.StringIO()
+        np.savetxt(buf, np.column_stack([t[:len(values)], values]),
+                   fmt=["%.6f"] + ["%.9f"] * 6, delimiter=",")
+        body = format_joints_csv(t[:len(values)], values).split("\n", 2)[2]
+        assert body == buf.getvalue().replace("-0.000000000", "0.000000000")

@@ -175,3 +175,36 @@ def test_positions_as_written_are_read_by_their_layout_to_the_same_joints(fanuc,
     np.testing.assert_array_equal(fast.joints, slow.joints)
     assert fast.zones == slow.zones
     np.testing.assert_array_equal(fast.durations_ms, slow.durations_ms)
+
+
+def test_a_program_as_written_is_read_in_one_pass_to_the_line_by_line_numbers(
+        fanuc, monkeypatch):
+    # /MN and /POS exactly as format_tp writes them are read by one pass of each
+    # section: the same Program as reading them line by line; a program with anything
+    # else in them (an instruction between the moves, a line between the positions) is
+    # read line by line (which refuses the instruction)
+    from planner.export import readback
+
+    _, instr = fanuc
+    files = format_tp(instr, "HEY", moves_per_page=4)
+    fast = parse_tp(files)
+    with monkeypatch.context() as m:
+        m.setattr(readback, "_tp_as_written", lambda s: None)
+        slow = parse_tp(files)
+    for name in ("durations_ms", "joints"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+    assert (fast.zones, fast.approach, fast.names) == (slow.zones, slow.approach,
+                                                       slow.names)
+    text = format_tp(instr, "HEY")
+    called = []
+    real = readback._tp_as_written
+    monkeypatch.setattr(readback, "_tp_as_written",
+                        lambda s: called.append(real(s)) or called[-1])
+    parse_tp(text)
+    assert called[-1] is not None
+    with pytest.raises(InputError, match="numbered joint move"):
+        parse_tp(text.replace("\n   2:J", "\n  R[1]=0 ;\n   2:J", 1))
+    assert called[-1] is None
+    spaced = parse_tp(text.replace("\n};\nP[2]", "\n};\n\nP[2]", 1))
+    assert called[-1] is None
+    np.testing.assert_array_equal(spaced.joints, parse_tp(text).joints)
