@@ -124,16 +124,16 @@ def parse_tp(program) -> Program:
 _TP_BLOCK = re.compile(_TP_POS.pattern.replace("(.*?)", _TP_J_AS_WRITTEN.pattern))
 
 
-def _tiles(pattern: re.Pattern, text: str) -> list | None:
+def _tiles(pattern: re.Pattern, text: str, last_newline: bool) -> list | None:
     """The groups of each match of ``pattern`` when ``text`` is nothing but its matches,
-    one a line (a last newline allowed), else ``None``."""
+    one a line (and a last newline if ``last_newline``), else ``None``."""
     out, at = [], 0
     for m in pattern.finditer(text):
         if m.start() != at or (m.end() < len(text) and text[m.end()] != "\n"):
             return None
         out.append(m.groups())
         at = m.end() + 1
-    return out if out and at >= len(text) else None
+    return out if out and at - 1 + last_newline == len(text) else None
 
 
 def _tp_as_written(s: dict) -> Program | None:
@@ -142,8 +142,8 @@ def _tp_as_written(s: dict) -> Program | None:
     every block a `_TP_BLOCK`, nothing else): the numbers `parse_tp` reads line by line
     and block by block, read in one pass of each section; ``None`` otherwise (then read
     line by line, naming what is wrong)."""
-    moves = _tiles(_TP_MOVE, s["mn"])            # (line, P, speed, unit, zone) each
-    blocks = _tiles(_TP_BLOCK, s["pos"])         # (P, J1, …, J6) each
+    moves = _tiles(_TP_MOVE, s["mn"], False)     # (line, P, speed, unit, zone) each
+    blocks = _tiles(_TP_BLOCK, s["pos"], True)   # (P, J1, …, J6) each
     if moves is None or blocks is None or \
             [int(m[0]) for m in moves] != list(range(1, len(moves) + 1)):
         return None

@@ -205,6 +205,9 @@ def test_a_program_as_written_is_read_in_one_pass_to_the_line_by_line_numbers(
     with pytest.raises(InputError, match="numbered joint move"):
         parse_tp(text.replace("\n   2:J", "\n  R[1]=0 ;\n   2:J", 1))
     assert called[-1] is None
+    with pytest.raises(InputError, match="numbered joint move"):
+        parse_tp(text.replace("\n/POS\n", "\n\n/POS\n", 1))      # an empty line
+    assert called[-1] is None
     spaced = parse_tp(text.replace("\n};\nP[2]", "\n};\n\nP[2]", 1))
     assert called[-1] is None
     np.testing.assert_array_equal(spaced.joints, parse_tp(text).joints)
