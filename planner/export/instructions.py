@@ -257,10 +257,15 @@ def _positive(value, name, least):
 
 
 def _uniform(ms, min_ms):
+    """Every first grid point at least ``min_ms`` (int) after the last kept one (bisect
+    on a list of the ms: searchsorted's per-call overhead was most of it)."""
+    from bisect import bisect_left
+
+    grid = ms.tolist()
     kept = [0]
-    n = ms.size
+    n = len(grid)
     while True:
-        i = int(np.searchsorted(ms, ms[kept[-1]] + min_ms, side="left"))
+        i = bisect_left(grid, grid[kept[-1]] + min_ms)
         if i >= n:
             break
         kept.append(i)

@@ -271,7 +271,8 @@ def check_written(joint_trajectory, program, plan_times, *, robot, limits=None,
     n = np.maximum(1, np.ceil(np.abs(np.diff(q, axis=0)).max(axis=1) / SAMPLE_STEP))
     n = n.astype(int)
     move = np.repeat(np.arange(d.size), n)
-    frac = np.concatenate([np.arange(k) / k for k in n])
+    first = np.cumsum(n) - n                                   # each move's first sample
+    frac = (np.arange(move.size) - first[move]) / n[move]      # 0, 1/k, …, (k−1)/k
     ts = np.append(times[move] + frac * d[move], times[-1])
     qs = np.vstack([q[move] + frac[:, None] * (q[move + 1] - q[move]), q[-1]])
     vs = np.vstack([v[move], v[-1]])
