@@ -128,3 +128,92 @@ def test_shoulder_restricted_solve_is_the_full_solve_s_half(name):
     half = geometry.solve(X, ref, shoulder)
     rows = np.arange(q.shape[0])[:, None]
     np.testing.assert_array_equal(half, full[rows, 4 * shoulder[:, None] + np.arange(4)])
+
+
+def jacobians_near_and_at_singularities(r, n, seed):
+    """TCP Jacobians (N, 6, 6) of random joints, a quarter of them near the wrist
+    singularity (q5 → 0), some at the elbow's (stretched) and some exactly singular."""
+    from planner.robots.kinematics.fk import Kinematics
+
+    rng = np.random.default_rng(seed)
+    lo, hi = r.joint_limits
+    q = rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi), (n, 6))
+    q[: n // 4, 4] = np.geomspace(1e-9, 0.5, n // 4)
+    q[n // 4: n // 4 + 5, 4] = 0.0
+    return q, Kinematics.of(r).jacobian(q)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_condition_number_equals_svd(name):
+    """ω_cond of resolve_rates (extreme eigenvalues of JᵀJ by tridiagonalization and
+    Laguerre's method) against numpy's SVD of J: to 1e-9 relative up to ω_cond = 1e3 (the
+    damping threshold), to ~eps·ω_cond² beyond (σ_min² resolved to eps·σ_max², as with
+    eigvalsh); +inf only beyond 1e7."""
+    from planner.robots.kinematics.spectrum import gram_condition
+
+    r = robot(name).with_tcp(np.array([[1.0, 0, 0, 0.01], [0, 1, 0, -0.02], [0, 0, 1, 0.15],
+                                       [0, 0, 0, 1]]))
+    _, J = jacobians_near_and_at_singularities(r, 3000, seed=7)
+    s = np.linalg.svd(J, compute_uv=False)
+    exact = s[:, 0] / s[:, -1]
+    c = gram_condition(np.moveaxis(J, 0, -1))
+    finite = np.isfinite(c)
+    assert (exact[~finite] > 1e7).all()
+    rel = np.abs(c[finite] / exact[finite] - 1)
+    assert rel[exact[finite] <= 1e3].max() < 1e-9
+    assert (rel < 1e-9 + 1e-14 * exact[finite] ** 2).all()
+    assert (exact > 1e3).sum() > 50 and (exact <= 100).sum() > 1000
+
+
+def test_extreme_eigenvalues_equal_eigvalsh():
+    """λ_min and λ_max of random symmetric positive definite matrices, with close and
+    equal pairs at both ends of the spectrum, and semi-definite ones."""
+    from planner.robots.kinematics.spectrum import extreme_eigenvalues
+
+    rng = np.random.default_rng(11)
+    n, N = 6, 2000
+    Q, _ = np.linalg.qr(rng.normal(size=(N, n, n)))
+    lam = np.sort(rng.uniform(0.01, 5.0, (N, n)), axis=1)
+    lam[:300, 1] = lam[:300, 0] * (1 + np.geomspace(1e-12, 1e-1, 300))   # close pairs
+    lam[300:400, -2] = lam[300:400, -1]                                   # equal pairs
+    lam[400:450, 0] = 0.0                                                 # singular
+    A = Q @ (lam[:, :, None] * np.swapaxes(Q, 1, 2))
+    A = 0.5 * (A + np.swapaxes(A, 1, 2))
+    ref = np.linalg.eigvalsh(A)
+    lo, hi = extreme_eigenvalues(np.moveaxis(A, 0, -1))
+    scale = ref[:, -1]
+    np.testing.assert_allclose(hi, ref[:, -1], rtol=1e-13)
+    definite = lo > 0
+    assert definite[450:].all() and (lo >= 0).all()
+    # λ_min to eps·λ_max; the singular ones (λ_min = 0 up to rounding) 0 or that small.
+    assert np.abs(lo - ref[:, 0]).max() < 1e-14 * scale.max()
+    # A sample's result does not depend on the others in the batch.
+    lo_1, hi_1 = extreme_eigenvalues(np.moveaxis(A[::7], 0, -1))
+    np.testing.assert_array_equal(lo_1, lo[::7])
+    np.testing.assert_array_equal(hi_1, hi[::7])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_resolve_rates_wrist_solve_equals_lu(name):
+    """q̇ = J⁻¹V and q̈ = J⁻¹(A − J̇q̇) by the spherical wrist's two 3×3 solves equal LU's
+    (numpy.linalg.solve) to rounding times ω_cond; NaN exactly where ω_cond > the limit."""
+    from planner.robots.kinematics.fk import Kinematics
+
+    r = robot(name).with_tcp(np.array([[0.0, -1, 0, 0.01], [1, 0, 0, -0.02],
+                                       [0, 0, 1, 0.15], [0, 0, 0, 1]]))
+    kin = Kinematics.of(r)
+    assert kin._spherical_wrist
+    q, J = jacobians_near_and_at_singularities(r, 3000, seed=8)
+    rng = np.random.default_rng(9)
+    V, A, qd_rand = (rng.normal(size=(3000, 6)) for _ in range(3))
+    X, cond, qd, qdd = kin.resolve_rates(q, V, A, max_condition=1e6)
+    ok = cond <= 1e6
+    assert (~ok).sum() > 10 and np.isnan(qd[~ok]).all() and np.isnan(qdd[~ok]).all()
+    qd_lu = np.linalg.solve(J[ok], V[ok][:, :, None])[:, :, 0]
+    bias = kin.bias_acceleration(q[ok], qd_lu)
+    qdd_lu = np.linalg.solve(J[ok], (A[ok] - bias)[:, :, None])[:, :, 0]
+    c = cond[ok]
+    for fast, lu in ((qd[ok], qd_lu), (qdd[ok], qdd_lu)):
+        rel = np.linalg.norm(fast - lu, axis=1) / np.linalg.norm(lu, axis=1)
+        assert (rel < 1e-14 * c**2).all() and rel[c <= 1e3].max() < 1e-12
+    np.testing.assert_allclose(X, r.fk(q), atol=1e-15)

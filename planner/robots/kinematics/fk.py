@@ -35,6 +35,7 @@ from planner.errors import InputError
 from planner.robots import validate
 from planner.robots.kinematics.dh import DHTable
 from planner.robots.kinematics.so3 import cross
+from planner.robots.kinematics.spectrum import gram_condition
 
 #: Samples per vectorized pass (arrays that stay in cache).
 _CHUNK = 4096
@@ -67,6 +68,13 @@ class Kinematics:
                              "closed-form kinematics needs", name="model",
                              value=str(robot.model_path))
         return cls(robot.dh, np.array(robot.X_FT, dtype=float))
+
+    @property
+    def _spherical_wrist(self) -> bool:
+        """Whether the last three joint axes meet at one point, the wrist centre (DH a4 =
+        a5 = 0 and d5 = 0: frames 4 and 5 share their origin, on the axis of joint 4)."""
+        dh = self.dh
+        return dh.n == 6 and dh.a[3] == 0 and dh.a[4] == 0 and dh.d[4] == 0
 
     # Vectorized -------------------------------------------------------------------------
     def frames(self, q) -> np.ndarray:
@@ -118,10 +126,14 @@ class Kinematics:
         (N, 6), and q (N, 6) the joints. One pass over the DH chain per block of samples.
 
         Returns ``(X_BT, condition, qd, qdd)``: (N, 4, 4) m, ω_cond of J (N,), (N, 6) rad/s
-        and (N, 6) rad/s². ω_cond is computed from the eigenvalues of JᵀJ (σ_i²): accurate to
-        ~1e-10 relative up to ω_cond ≈ 1e3 and to ~1e-4 up to 1e6; beyond ≈ 1e7 it cannot be
-        resolved (σ_min² is below the rounding of σ_max²). Where it exceeds
-        ``max_condition`` (J numerically singular) q̇ and q̈ are NaN: the caller decides.
+        and (N, 6) rad/s². ω_cond is computed from the extreme eigenvalues of JᵀJ (σ_i²,
+        `planner.robots.kinematics.spectrum`): accurate to ~1e-10 relative up to ω_cond ≈ 1e3
+        and to ~1e-4 up to 1e6; beyond ≈ 1e7 it cannot be resolved (σ_min² is below the
+        rounding of σ_max²: +inf where JᵀJ is not numerically positive definite). Where it
+        exceeds ``max_condition`` (J numerically singular) q̇ and q̈ are NaN: the caller
+        decides. With a spherical wrist (a4 = a5 = d5 = 0: the last three axes meet at the
+        wrist centre) J is block triangular at the wrist centre, and J⁻¹ is applied as two
+        3×3 solves (`_WristSolve`); otherwise by LU.
         """
         arr, _ = validate.joints(q)
         V = np.asarray(V, dtype=float)
@@ -140,21 +152,26 @@ class Kinematics:
             R, p = self._chain(arr[a:b])
             R_T, p_T = self._tcp(R[-1], p[-1])
             Jc = _jacobian(R, p, p_T)
-            J = np.ascontiguousarray(np.moveaxis(Jc, -1, 0))
             X[a:b] = _poses(R_T, p_T)
-            lam = np.linalg.eigvalsh(np.swapaxes(J, 1, 2) @ J)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                c = np.sqrt(lam[:, -1] / lam[:, 0])
-            c = np.where(lam[:, 0] > 0, c, np.inf)
+            c = gram_condition(Jc)
             cond[a:b] = c
             ok = c <= max_condition
-            Js = np.where(ok[:, None, None], J, np.eye(6))
-            v = np.linalg.solve(Js, V[a:b, :, None])[:, :, 0]
-            bias = _bias(R, p, p_T, Jc, np.ascontiguousarray(v.T)).T
-            w = np.linalg.solve(Js, (A[a:b] - bias)[:, :, None])[:, :, 0]
-            v[~ok] = np.nan
-            w[~ok] = np.nan
+            if self._spherical_wrist:
+                solve = _WristSolve(R, p, p_T)
+                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                    v = solve(V[a:b].T)
+                    bias = _bias(R, p, p_T, Jc, v)
+                    w = solve(A[a:b].T - bias)
+                v, w = v.T, w.T
+            else:
+                J = np.ascontiguousarray(np.moveaxis(Jc, -1, 0))
+                Js = np.where(ok[:, None, None], J, np.eye(6))
+                v = np.linalg.solve(Js, V[a:b, :, None])[:, :, 0]
+                bias = _bias(R, p, p_T, Jc, np.ascontiguousarray(v.T)).T
+                w = np.linalg.solve(Js, (A[a:b] - bias)[:, :, None])[:, :, 0]
             qd[a:b], qdd[a:b] = v, w
+            qd[a:b][~ok] = np.nan
+            qdd[a:b][~ok] = np.nan
         return X, cond, qd, qdd
 
     def jacobian_and_bias(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -245,6 +262,51 @@ def _bias(R: np.ndarray, p: np.ndarray, p_T: np.ndarray, J: np.ndarray,
         lin += qd[i] * (cross(zdot, p_T - p[i]) + cross(z[i], v_T - v_o))
         omega = omega + qd[i] * z[i]
     return np.concatenate([ang, lin])
+
+
+class _WristSolve:
+    """x = J⁻¹ b for the TCP Jacobians of an arm with a spherical wrist, from its DH frames
+    in the chain layout (samples last): b = [ω; v] and x of shape (6, N).
+
+    At the wrist centre W (the origin of frames 4 and 5) the wrist joints move no point, so
+    with ℓ_i = z_{i−1} × (W − o_{i−1}) and r = p_T − W:
+
+        ω = Σ_i z_{i−1} x_i,      v = Σ_{i≤3} ℓ_i x_i + ω × r,
+
+    which is solved as L x_arm = v − ω × r (L = [ℓ1 ℓ2 ℓ3]), then
+    Z_w x_wrist = ω − Σ_{i≤3} z_{i−1} x_i (Z_w = [z3 z4 z5]); each 3×3 system by its
+    cofactors (the rows of M⁻¹ det M are the cross products of M's columns). The result
+    equals LU's to rounding times the condition number. Where L or Z_w is singular the
+    result is not finite."""
+
+    def __init__(self, R: np.ndarray, p: np.ndarray, p_T: np.ndarray):
+        z = R[:6, :, 2]
+        W = p[4]
+        ell = [cross(z[i], W - p[i]) for i in range(3)]
+        self._z = z
+        self._r = p_T - W
+        self._arm = _cofactors(ell)
+        self._wrist = _cofactors([z[3], z[4], z[5]])
+
+    def __call__(self, b: np.ndarray) -> np.ndarray:
+        omega, v = b[:3], b[3:]
+        x = np.empty((6, b.shape[1]))
+        rows, det = self._arm
+        c = v - cross(omega, self._r)
+        for i in range(3):
+            x[i] = (rows[i] * c).sum(axis=0) / det
+        z = self._z
+        rest = omega - z[0] * x[0] - z[1] * x[1] - z[2] * x[2]
+        rows, det = self._wrist
+        for i in range(3):
+            x[3 + i] = (rows[i] * rest).sum(axis=0) / det
+        return x
+
+
+def _cofactors(cols: list) -> tuple[list, np.ndarray]:
+    """Rows of adj(M) and det M for 3×3 matrices M = [c0 c1 c2] given by columns (3, N)."""
+    rows = [cross(cols[1], cols[2]), cross(cols[2], cols[0]), cross(cols[0], cols[1])]
+    return rows, (cols[0] * rows[0]).sum(axis=0)
 
 
 class _SingleSample:
