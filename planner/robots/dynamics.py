@@ -172,9 +172,18 @@ class ChainDynamics:
             u = self.axis[i]
             c, s = np.cos(q[i]), np.sin(q[i])
             z = _matvec_const(R_F, u)  # joint axis in W
-            # R_M = R_F Rot(u, q) = c R_F + s R_F [u]× + (1 − c) (R_F u) uᵀ (Rodrigues).
-            R_M = (c * R_F + s * _rot_const(R_F, skew(u))
-                   + (1.0 - c) * z[:, None, :] * u[None, :, None])
+            # R_M = R_F Rot(u, q) = c R_F + s R_F [u]× + (1 − c) (R_F u) uᵀ (Rodrigues),
+            # column by column, without the terms that a zero of u makes zero.
+            R_M = np.empty((3, 3, N))
+            S = _rot_const(R_F, skew(u))
+            one_minus_c_z = (1.0 - c) * z
+            for k in range(3):
+                col = c * R_F[:, k]
+                if any(skew(u)[:, k] != 0):
+                    col = col + s * S[:, k]
+                if u[k] != 0:
+                    col = col + one_minus_c_z * u[k]
+                R_M[:, k] = col
             R_MC, p_MC = self.X_MC[i, :3, :3], self.X_MC[i, :3, 3]
             R_C = _rot_const(R_M, R_MC)
             p_C = o + _matvec_const(R_M, p_MC)
@@ -226,17 +235,33 @@ def _matvec_transposed(A: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _matvec_const(A: np.ndarray, v: np.ndarray) -> np.ndarray:
     """A v for A (3, 3, N), constant v (3,)."""
-    return A[:, 0] * v[0] + A[:, 1] * v[1] + A[:, 2] * v[2]
+    return _combine([(A[:, k], v[k]) for k in range(3)], A.shape[::2])
 
 
 def _const_matvec(C: np.ndarray, v: np.ndarray) -> np.ndarray:
     """C v for constant C (3, 3), v (3, N)."""
-    return C[:, 0, None] * v[0] + C[:, 1, None] * v[1] + C[:, 2, None] * v[2]
+    return _combine([(v[k], C[:, k, None]) for k in range(3)], v.shape)
 
 
 def _rot_const(A: np.ndarray, C: np.ndarray) -> np.ndarray:
     """A C for A (3, 3, N), constant C (3, 3)."""
     out = np.empty(A.shape)
     for k in range(3):
-        out[:, k] = A[:, 0] * C[0, k] + A[:, 1] * C[1, k] + A[:, 2] * C[2, k]
+        out[:, k] = _combine([(A[:, m], C[m, k]) for m in range(3)], A.shape[::2])
     return out
+
+
+def _combine(terms: list, shape) -> np.ndarray:
+    """Σ array·coefficient over (array, constant coefficient) terms, in their order, without
+    the terms whose coefficients are all zero and without multiplying by a coefficient of
+    one: the same numbers as the full sum (adding a zero term changes nothing but the
+    sign of an exact zero), in a fraction of the operations for the models' sparse
+    constants (identity joint rotations, axes along a coordinate axis)."""
+    total = None
+    for array, coef in terms:
+        flat = coef.ravel().tolist() if isinstance(coef, np.ndarray) else [float(coef)]
+        if all(c == 0 for c in flat):
+            continue
+        term = array if all(c == 1 for c in flat) else array * coef
+        total = term if total is None else total + term
+    return np.zeros(shape) if total is None else total

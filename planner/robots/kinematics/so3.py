@@ -21,8 +21,12 @@ _JR_SERIES = 1e-2
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product over the first axis (vectors stored as (3, ...))."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    first = a[1] * b[2] - a[2] * b[1]
+    out = np.empty((3,) + first.shape, dtype=first.dtype)
+    out[0] = first
+    np.subtract(a[2] * b[0], a[0] * b[2], out=out[1])
+    np.subtract(a[0] * b[1], a[1] * b[0], out=out[2])
+    return out
 
 
 def rotation_rpy(rpy, *, degrees: bool = False) -> np.ndarray:
