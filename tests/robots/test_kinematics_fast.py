@@ -217,3 +217,25 @@ def test_resolve_rates_wrist_solve_equals_lu(name):
         rel = np.linalg.norm(fast - lu, axis=1) / np.linalg.norm(lu, axis=1)
         assert (rel < 1e-14 * c**2).all() and rel[c <= 1e3].max() < 1e-12
     np.testing.assert_allclose(X, r.fk(q), atol=1e-15)
+
+
+def test_joint_torques_read_the_chain_once_per_robot(monkeypatch):
+    """The chain's rigid-body data is read from the plant once per robot, not per call;
+    the torques stay Drake's."""
+    from planner.robots.dynamics import ChainDynamics
+    from planner.robots.mapping.map import joint_torques
+
+    calls = []
+    real = ChainDynamics.from_robot.__func__
+    monkeypatch.setattr(ChainDynamics, "from_robot",
+                        classmethod(lambda cls, r: calls.append(r) or real(cls, r)))
+    r = robots.load("abb_irb120")
+    rng = np.random.default_rng(12)
+    q, qd, qdd = (rng.uniform(-2, 2, (40, 6)) for _ in range(3))
+    first = joint_torques(r, q, qd, qdd)
+    second = joint_torques(r, q, qd, qdd, payload=(0.5, np.array([0.0, 0.0, 0.1])))
+    np.testing.assert_array_equal(joint_torques(r, q, qd, qdd), first)
+    assert len(calls) == 1
+    ref = r.inverse_dynamics(q, qd, qdd)
+    assert np.abs(first - ref).max() <= 1e-12 * np.abs(ref).max()
+    assert np.abs(second - first).max() > 1e-3

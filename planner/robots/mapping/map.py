@@ -37,6 +37,7 @@ cap, where q̇ and q̈ are central differences of q.
 from __future__ import annotations
 
 import os
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -394,15 +395,23 @@ def joint_torques(robot, q, qd, qdd, payload=None) -> np.ndarray:
     return _torques(robot, q, qd, qdd, payload)
 
 
+#: The chain read from each robot's plant (`ChainDynamics.from_robot`, 0.4 ms per call),
+#: kept for as long as the robot lives.
+_CHAINS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _torques(robot, q, qd, qdd, payload=None):
     from planner.robots.dynamics import ChainDynamics
 
-    try:
-        chain = ChainDynamics.from_robot(robot)
-    except InputError:
-        if payload is not None and float(payload[0]) > 0:
-            raise
-        return robot.inverse_dynamics(q, qd, qdd)
+    chain = _CHAINS.get(robot)
+    if chain is None:
+        try:
+            chain = ChainDynamics.from_robot(robot)
+        except InputError:
+            if payload is not None and float(payload[0]) > 0:
+                raise
+            return robot.inverse_dynamics(q, qd, qdd)
+        _CHAINS[robot] = chain
     if payload is not None:
         mass, p_FP = payload
         chain = chain.with_payload(mass, _flange_to_last_link(robot, p_FP))
