@@ -213,16 +213,24 @@ class ArmGeometry:
         t4 = np.arctan2(k * Q23, k * Q13)
         if singular.any():
             t4 = np.where(singular, (q_ref[:, 3] + off[3])[:, None, None], t4)
-        theta4 = np.empty(t4.shape + (2,))
-        theta4[..., 0] = t4
-        theta4[..., 1] = np.where(singular, t4, t4 + np.pi)
-        c4, s4 = np.cos(theta4), np.sin(theta4)
-        Q13, Q23, Q33 = Q13[..., None], Q23[..., None], Q33[..., None]
-        Q11, Q21, Q12, Q22 = Q11[..., None], Q21[..., None], Q12[..., None], Q22[..., None]
-        theta5 = k * np.arctan2(c4 * Q13 + s4 * Q23, np.broadcast_to(Q33, c4.shape))
-        theta6 = np.arctan2(-s4 * Q11 + c4 * Q21, -s4 * Q12 + c4 * Q22)
+        # The second wrist, θ4 + π, turns M13, M21 and M22 to their opposites: θ5 → −θ5,
+        # θ6 → θ6 + π. At the singularity both wrists are the first.
+        c4, s4 = np.cos(t4), np.sin(t4)
+        M13 = c4 * Q13 + s4 * Q23
+        M21 = -s4 * Q11 + c4 * Q21
+        M22 = -s4 * Q12 + c4 * Q22
+        t5 = k * np.arctan2(M13, Q33)
+        t6 = np.arctan2(M21, M22)
+        shape = t4.shape + (2,)  # (N, S, 2, 2)
+        theta4, theta5, theta6 = np.empty(shape), np.empty(shape), np.empty(shape)
+        theta4[..., 0], theta5[..., 0], theta6[..., 0] = t4, t5, t6
+        theta4[..., 1] = t4 + np.pi
+        np.negative(t5, out=theta5[..., 1])
+        theta6[..., 1] = t6 + np.pi
+        if singular.any():
+            for theta in (theta4, theta5, theta6):
+                theta[..., 1] = np.where(singular, theta[..., 0], theta[..., 1])
 
-        shape = theta4.shape  # (N, S, 2, 2)
         q = np.empty(shape + (6,))
         q[..., 0] = wrap_angle(theta1 - off[0])[:, :, None, None]
         q[..., 1] = wrap_angle(theta2 - off[1])[..., None]
