@@ -67,14 +67,13 @@ def poses(X, name: str = "X_BT") -> tuple[np.ndarray, bool]:
         raise InputError("must have shape (4, 4) or (N, 4, 4)", name=name,
                          value=shape, valid="homogeneous transforms")
     finite(arr, name)
-    bottom = np.abs(arr[:, 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
+    bottom = (arr[:, 3, :] != np.array([0.0, 0.0, 0.0, 1.0])).any(axis=1)
     R = arr[:, :3, :3]
-    ortho = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2))
-    det = np.abs(np.linalg.det(R) - 1.0)
-    bad = (bottom != 0.0) | (ortho > tol) | (det > tol)
+    ortho, det = _orthonormality(R)
+    bad = bottom | (ortho > tol) | (det > tol)
     if bad.any():
         i = int(np.argmax(bad))
-        if bottom[i] != 0.0:
+        if bottom[i]:
             why, value = "last row must be [0, 0, 0, 1]", arr[i, 3, :]
         elif det[i] > tol and np.linalg.det(R[i]) < 0:
             why, value = "rotation part is a reflection (det < 0)", np.linalg.det(R[i])
@@ -88,6 +87,23 @@ def poses(X, name: str = "X_BT") -> tuple[np.ndarray, bool]:
         u, _, vt = np.linalg.svd(R[inexact])
         arr[inexact, :3, :3] = u @ vt
     return arr, single
+
+
+def _orthonormality(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """‖RᵀR − I‖_max and |det R − 1| of rotations R (N, 3, 3), from the columns' dot
+    products and the triple product (a few elementwise operations, not a LAPACK call per
+    matrix)."""
+    e = [[R[:, k, j] for j in range(3)] for k in range(3)]
+    ortho = None
+    for i in range(3):
+        for j in range(i, 3):
+            dot = e[0][i] * e[0][j] + e[1][i] * e[1][j] + e[2][i] * e[2][j]
+            dev = np.abs(dot - 1.0) if i == j else np.abs(dot)
+            ortho = dev if ortho is None else np.maximum(ortho, dev)
+    det = (R[:, 0, 0] * (R[:, 1, 1] * R[:, 2, 2] - R[:, 1, 2] * R[:, 2, 1])
+           - R[:, 0, 1] * (R[:, 1, 0] * R[:, 2, 2] - R[:, 1, 2] * R[:, 2, 0])
+           + R[:, 0, 2] * (R[:, 1, 0] * R[:, 2, 1] - R[:, 1, 1] * R[:, 2, 0]))
+    return ortho, np.abs(det - 1.0)
 
 
 def times(t, count: int, name: str = "times") -> np.ndarray:

@@ -239,3 +239,30 @@ def test_joint_torques_read_the_chain_once_per_robot(monkeypatch):
     ref = r.inverse_dynamics(q, qd, qdd)
     assert np.abs(first - ref).max() <= 1e-12 * np.abs(ref).max()
     assert np.abs(second - first).max() > 1e-3
+
+
+def test_pose_check_measures_equal_the_matrix_forms():
+    """The rigid-pose check's orthonormality error and determinant (elementwise) equal
+    ‖RᵀR − I‖_max and det R by matrix products and LAPACK; bad poses are still refused."""
+    from planner.errors import InputError
+    from planner.robots import validate
+
+    rng = np.random.default_rng(13)
+    R, _ = np.linalg.qr(rng.normal(size=(500, 3, 3)))
+    R = R * np.sign(np.linalg.det(R))[:, None, None]
+    R = R + rng.normal(scale=1e-9, size=R.shape) * (rng.random(500) < 0.5)[:, None, None]
+    ortho, det = validate._orthonormality(R)
+    ref = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2))
+    np.testing.assert_allclose(ortho, ref, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(det, np.abs(np.linalg.det(R) - 1.0), rtol=0, atol=1e-15)
+    X = np.tile(np.eye(4), (3, 1, 1))
+    X[1, :3, :3] = np.diag([1.0, 1.0, -1.0])
+    with pytest.raises(InputError, match="reflection"):
+        validate.poses(X)
+    X[1, :3, :3] = np.eye(3) * 1.01
+    with pytest.raises(InputError, match="orthonormal"):
+        validate.poses(X)
+    X[1, :3, :3] = np.eye(3)
+    X[2, 3, 2] = 1e-300
+    with pytest.raises(InputError, match="last row"):
+        validate.poses(X)
