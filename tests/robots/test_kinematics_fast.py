@@ -266,3 +266,19 @@ def test_pose_check_measures_equal_the_matrix_forms():
     X[2, 3, 2] = 1e-300
     with pytest.raises(InputError, match="last row"):
         validate.poses(X)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_reachability_per_column_equals_the_full_array(name):
+    """`Robot.reachability` takes each joint's nearest representative on the solve's
+    distinct values (solve_columns): bit for bit the values of taking it on all 8
+    branches, with and without a shoulder restriction."""
+    from planner.robots.kinematics.ik import nearest_representative
+
+    r = robot(name)
+    q, X, ref = poses_near_and_at_the_wrist_singularity(r, 2000, seed=14)
+    shoulder = np.random.default_rng(15).integers(0, 2, q.shape[0])
+    for s in (None, shoulder):
+        raw = r._require_ik().solve(X, ref, s)
+        full = nearest_representative(raw, ref[:, None, :], r.limits.lower, r.limits.upper)
+        np.testing.assert_array_equal(r.reachability(X, q_ref=ref, shoulder=s).q, full)

@@ -141,12 +141,14 @@ class ArmGeometry:
         return 1.0 if value >= 0 else -1.0
 
     # The solution -----------------------------------------------------------------------
-    def solve(self, X_B6: np.ndarray, q_ref: np.ndarray, shoulder=None) -> np.ndarray:
-        """All 8 solutions for flange poses X_B6 (N, 4, 4): (N, 8, 6) rad, NaN where a branch
-        has none. Angles are wrapped to (−π, π]; q_ref (N, 6) supplies q4 at the wrist
-        singularity and q1 at the shoulder singularity. With ``shoulder`` ((N,) 0 or 1)
-        only that shoulder's 4 branches of each pose: (N, 4, 6), branches 4·shoulder + 0…3,
-        the same values as the full solve's.
+    def solve_columns(self, X_B6: np.ndarray, q_ref: np.ndarray,
+                      shoulder=None) -> tuple[list, np.ndarray]:
+        """The solutions of `solve` before they are broadcast to one array: the six joint
+        columns (rad, wrapped), q1 of shape (N, S, 1, 1), q2 and q3 (N, S, 2, 1), q4–q6
+        (N, S, 2, 2) — S shoulders (2, or 1 with ``shoulder``), then 2 elbows, 2 wrists —
+        and which arm solutions are reachable, (N, S, 2). Per-joint work on them (as
+        `planner.robots.model.robot.Robot.reachability`'s nearest representative) is done
+        once per distinct value.
 
         The matrix products (R_03, Q) are written out entry by entry on arrays of shape
         (N, shoulders, elbows[, wrists]), and each angle's cosine and sine are taken once on
@@ -155,7 +157,6 @@ class ArmGeometry:
         dh = self.dh
         off = dh.theta_offset
         ca, sa = self._cos_alpha, self._sin_alpha
-        N = X_B6.shape[0]
         R = X_B6[:, :3, :3]
         # Wrist centre: p_6 − d6·z5, z5 = R_B6 (0, sin α6, cos α6).
         p = X_B6[:, :3, 3] - dh.d[5] * (R[:, :, 1] * sa[5] + R[:, :, 2] * ca[5])
@@ -231,16 +232,32 @@ class ArmGeometry:
             for theta in (theta4, theta5, theta6):
                 theta[..., 1] = np.where(singular, theta[..., 0], theta[..., 1])
 
-        q = np.empty(shape + (6,))
-        q[..., 0] = wrap_angle(theta1 - off[0])[:, :, None, None]
-        q[..., 1] = wrap_angle(theta2 - off[1])[..., None]
-        q[..., 2] = wrap_angle(theta3 - off[2])[..., None]
-        q[..., 3] = wrap_angle(theta4 - off[3])
-        q[..., 4] = wrap_angle(theta5 - off[4])
-        q[..., 5] = wrap_angle(theta6 - off[5])
-        if not reachable.all():
-            q[~reachable] = np.nan
-        return q.reshape(N, -1, 6)
+        columns = [wrap_angle(theta1 - off[0])[:, :, None, None],
+                   wrap_angle(theta2 - off[1])[..., None],
+                   wrap_angle(theta3 - off[2])[..., None],
+                   wrap_angle(theta4 - off[3]), wrap_angle(theta5 - off[4]),
+                   wrap_angle(theta6 - off[5])]
+        return columns, reachable
+
+    def solve(self, X_B6: np.ndarray, q_ref: np.ndarray, shoulder=None) -> np.ndarray:
+        """All 8 solutions for flange poses X_B6 (N, 4, 4): (N, 8, 6) rad, NaN where a branch
+        has none. Angles are wrapped to (−π, π]; q_ref (N, 6) supplies q4 at the wrist
+        singularity and q1 at the shoulder singularity. With ``shoulder`` ((N,) 0 or 1)
+        only that shoulder's 4 branches of each pose: (N, 4, 6), branches 4·shoulder + 0…3,
+        the same values as the full solve's."""
+        return assemble(*self.solve_columns(X_B6, q_ref, shoulder))
+
+
+def assemble(columns: list, reachable: np.ndarray) -> np.ndarray:
+    """The solutions (N, branches, 6) from `ArmGeometry.solve_columns`' joint columns
+    (each broadcastable to (N, S, 2, 2)), NaN where the arm solution is unreachable."""
+    shape = columns[3].shape
+    q = np.empty(shape + (6,))
+    for j, column in enumerate(columns):
+        q[..., j] = column
+    if not reachable.all():
+        q[~reachable] = np.nan
+    return q.reshape(shape[0], -1, 6)
 
 
 def _dh_rotation(c, s, ca: float, sa: float) -> list:

@@ -26,6 +26,7 @@ from planner.robots.kinematics.ik import (
     BRANCH_NAMES,
     N_BRANCHES,
     ArmGeometry,
+    assemble,
     nearest_representative,
 )
 from planner.robots.model import files as model_files
@@ -321,8 +322,15 @@ class Robot:
         X, _ = validate.poses(X_BT)
         ref = self._reference(q_ref, X.shape[0])
         X_BF = X @ np.linalg.inv(self.X_FT) if not np.array_equal(self.X_FT, np.eye(4)) else X
-        raw = geometry.solve(X_BF, ref, shoulder)
-        q = nearest_representative(raw, ref[:, None, :], self.limits.lower, self.limits.upper)
+        # The nearest representative per joint column, once per distinct value (q1 is shared
+        # by a shoulder's 4 branches, q2 and q3 by 2): the same numbers as on all 8.
+        columns, reachable = geometry.solve_columns(X_BF, ref, shoulder)
+        lower, upper = self.limits.lower, self.limits.upper
+        columns = [nearest_representative(c, ref[:, j, None, None, None],
+                                          None if lower is None else lower[j],
+                                          None if upper is None else upper[j])
+                   for j, c in enumerate(columns)]
+        q = assemble(columns, reachable)
         exists = ~np.isnan(q[..., 0])
         beyond = self.limits.violations(q) & exists[..., None]
         status = np.where(~exists, UNREACHABLE, np.where(beyond.any(axis=-1), BEYOND_LIMITS,
