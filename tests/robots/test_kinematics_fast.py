@@ -282,3 +282,14 @@ def test_reachability_per_column_equals_the_full_array(name):
         raw = r._require_ik().solve(X, ref, s)
         full = nearest_representative(raw, ref[:, None, :], r.limits.lower, r.limits.upper)
         np.testing.assert_array_equal(r.reachability(X, q_ref=ref, shoulder=s).q, full)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_one_pose_at_a_time_equals_the_batch(name):
+    """A pose solved alone (the tracking's and the choice's single-pose calls) gets the
+    same bits as in a batch."""
+    r = robot(name)
+    q, X, ref = poses_near_and_at_the_wrist_singularity(r, 200, seed=16)
+    batch = r.reachability(X, q_ref=ref).q
+    for i in range(0, 200, 7):
+        np.testing.assert_array_equal(r.reachability(X[i], q_ref=ref[i]).q[0], batch[i])

@@ -323,14 +323,18 @@ class Robot:
         ref = self._reference(q_ref, X.shape[0])
         X_BF = X @ np.linalg.inv(self.X_FT) if not np.array_equal(self.X_FT, np.eye(4)) else X
         # The nearest representative per joint column, once per distinct value (q1 is shared
-        # by a shoulder's 4 branches, q2 and q3 by 2): the same numbers as on all 8.
+        # by a shoulder's 4 branches, q2 and q3 by 2): the same numbers as on all 8, which
+        # few poses take in one call (six calls' overhead would outweigh the saving).
         columns, reachable = geometry.solve_columns(X_BF, ref, shoulder)
         lower, upper = self.limits.lower, self.limits.upper
-        columns = [nearest_representative(c, ref[:, j, None, None, None],
-                                          None if lower is None else lower[j],
-                                          None if upper is None else upper[j])
-                   for j, c in enumerate(columns)]
-        q = assemble(columns, reachable)
+        if X.shape[0] < 64:
+            q = nearest_representative(assemble(columns, reachable), ref[:, None, :], lower,
+                                       upper)
+        else:
+            q = assemble([nearest_representative(c, ref[:, j, None, None, None],
+                                                 None if lower is None else lower[j],
+                                                 None if upper is None else upper[j])
+                          for j, c in enumerate(columns)], reachable)
         exists = ~np.isnan(q[..., 0])
         beyond = self.limits.violations(q) & exists[..., None]
         status = np.where(~exists, UNREACHABLE, np.where(beyond.any(axis=-1), BEYOND_LIMITS,
