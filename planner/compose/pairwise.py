@@ -19,11 +19,12 @@ trajectories only: `pair_terms`), τ within [max(τ₀/100, minimum), 100 τ₀]
 starts, at most `JOIN_TOLERANCE` away): nothing of an item depends on its neighbours.
 
 The minimization is a 1-D problem per pair, vectorized over many pairs: Φ and dΦ/du
-(u = log τ; the derivative exact, by the complex step) on a grid of `GRID` log durations
-over the bounds, then the root of dΦ/du in the bracket around the grid's smallest Φ by
-safeguarded secant steps (Illinois) to 1e-14 in u; at a bound when dΦ/du pushes outwards
-there. `pair_criterion` is tested equal to `planner.compose.criterion.transition_criterion`
-on the same pair.
+(u = log τ; both in closed form per pair, `_Criterion`: the derivative exact) on a grid of
+`GRID` log durations over the bounds, then the root of dΦ/du in the bracket around the
+grid's smallest Φ by safeguarded secant steps (Illinois) to 1e-14 in u; at a bound when
+dΦ/du pushes outwards there. `pair_criterion` is tested equal to
+`planner.compose.criterion.transition_criterion` on the same pair, and the closed form
+equal to `pair_criterion` and its complex-step derivative.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from planner.mj import basis
 GRID = 12
 #: Secant (Illinois) iterations in the bracket; convergence is checked in u.
 ROOT_ITERATIONS = 60
-#: The complex step of dΦ/du (exact to rounding: no subtraction).
+#: A complex step for dΦ/du by `pair_criterion` (exact to rounding: no subtraction).
 _STEP = 1e-30
 
 #: Bound of the optimized durations around Eq. 4.3's (as `planner.compose.optimize`).
@@ -253,6 +254,130 @@ def h_type(t):
     return np.result_type(t, float)
 
 
+#: The states of a lift's middle segment that its MJTF leaves free (indices in its
+#: normalized end state: V1, A1, V2, A2).
+_FREE = np.array([1, 2, 4, 5])
+#: M_VELOCITY symmetrized (yᵀMy is the same form; its derivative is 2 y′ᵀM_sym y).
+_M_SYM = 0.5 * (M_VELOCITY + M_VELOCITY.T)
+
+
+def _lift_matrices():
+    """The Hessian of a lift's jerk in its middle segment's free normalized states
+    W = (τv₁, τ²a₁, τv₂, τ²a₂), times τ⁵: Σ_k ρᵏ E[k] (ρ = τ/h of the up and down
+    segments), E (4, 4, 4)."""
+    K = basis.K
+    E = np.zeros((4, 4, 4))
+    E[0] = K[np.ix_(_FREE, _FREE)]
+    # the up segment ends in (V1, A1) = its normalized (h v1, h² a1) times (ρ, ρ²);
+    # the down segment starts in (V2, A2) likewise
+    for (i, j), (a, b) in (((0, 1), (4, 5)), ((2, 3), (1, 2))):
+        E[3][i, i] = K[a, a]
+        E[2][i, j] = E[2][j, i] = K[a, b]
+        E[1][j, j] = K[b, b]
+    return E
+
+
+_LIFT_E = _lift_matrices()
+
+
+class _Criterion:
+    """Φ and dΦ/du (u = log τ) of `pair_criterion`'s bridges in closed form, for the
+    search of `optimize_pairs`: called with log durations u (n,) and the bridges' indices
+    (n,) into those given, it returns both (n,).
+
+    A bridge of one segment has the normalized end state y = (0, τv₀, τ²a₀, Δx, τv₁, τ²a₁):
+    ½∫|ẋ|² dt = ½ yᵀMy/τ is a Laurent polynomial in τ (powers −1…3, coefficients per
+    bridge). A lift's middle segment has y = (0, W₀, W₁, Δx, W₂, W₃) with W its free
+    normalized states, the MJTF's: H(ρ) W = −g(ρ) with H = Σ_k ρᵏ E_k (the same for every
+    bridge, `_lift_matrices`), g = g₀ + ρ³g₃ + ρ⁴g₄ (per bridge, from the fixed states) and
+    ρ = τ/h; dW/dρ = −H⁻¹(H′W + g′). The same Φ as `pair_criterion` (to rounding) and its
+    exact derivative, with no complex arithmetic and no Hessian of all the states."""
+
+    def __init__(self, xa, xb, lift, lift_h, normal, vbar, norm2, alpha):
+        self.alpha, self.norm2 = alpha, norm2
+        self.lifted = lift > 0
+        plain, lifted = np.flatnonzero(~self.lifted), np.flatnonzero(self.lifted)
+        self.where = np.zeros(lift.size, dtype=int)     # a bridge's row in its shape's
+        self.where[plain] = np.arange(plain.size)
+        self.where[lifted] = np.arange(lifted.size)
+        # one segment: ½ yᵀMy = Σ_k C_k τ^(k−1), k = 0…4
+        c = np.stack([np.zeros_like(xa[plain, 0]), xa[plain, 1], xa[plain, 2],
+                      xb[plain, 0] - xa[plain, 0], xb[plain, 1], xb[plain, 2]], axis=1)
+        gram = np.einsum("pid,pjd->pij", c, c) * M_VELOCITY
+        e = basis.STATE_POWER
+        self.plain = np.stack([0.5 * gram[:, e[:, None] + e[None, :] == k].sum(axis=1)
+                               for k in range(5)], axis=1)               # (p, 5)
+        self.plain_c = np.einsum("pd,pd->p", vbar[plain], c[:, 3]) / norm2[plain]
+        # a lift: the fixed states of the up and down segments relative to the raised
+        # points, normalized by their duration h
+        h = lift_h[lifted][:, None]
+        up = lift[lifted, None] * normal[lifted]
+        x1, x2 = xa[lifted, 0] + up, xb[lifted, 0] + up
+        d = x2 - x1
+        K = basis.K
+        k0 = np.stack([xa[lifted, 0] - x1, h * xa[lifted, 1], h * h * xa[lifted, 2]], axis=1)
+        k2 = np.stack([xb[lifted, 0] - x2, h * xb[lifted, 1], h * h * xb[lifted, 2]], axis=1)
+        g0 = K[_FREE, 3][None, :, None] * d[:, None, :]
+        g3 = np.zeros_like(g0)
+        g4 = np.zeros_like(g0)
+        g4[:, 0] = np.einsum("j,pjd->pd", K[4, :3], k0)
+        g3[:, 1] = np.einsum("j,pjd->pd", K[5, :3], k0)
+        g4[:, 2] = np.einsum("j,pjd->pd", K[1, 3:], k2)
+        g3[:, 3] = np.einsum("j,pjd->pd", K[2, 3:], k2)
+        self.lift_g = g0, g3, g4
+        self.lift_h, self.lift_d = lift_h[lifted], d
+        self.lift_c = np.einsum("pd,pd->p", vbar[lifted], d) / norm2[lifted]
+
+    def __call__(self, u, idx):
+        tau = np.exp(u)
+        phi = np.empty(u.size)
+        grad = np.empty(u.size)
+        lifted = self.lifted[idx]
+        for mask, fn, const in ((~lifted, self._plain, self.plain_c),
+                                (lifted, self._lift, self.lift_c)):
+            if mask.any():
+                t = tau[mask]
+                k = idx[mask]
+                r = self.where[k]
+                half, dhalf = fn(t, r)
+                a, n2 = self.alpha[k], self.norm2[k]
+                jv = half / n2 - const[r] + 0.5 * t
+                phi[mask] = a * jv + (1.0 - a) * t
+                grad[mask] = t * (a * (dhalf / n2 + 0.5) + (1.0 - a))
+        return phi, grad
+
+    def _plain(self, t, r):
+        """½∫|ẋ|² dt and its τ-derivative of one-segment bridges r at durations t."""
+        C = self.plain[r]
+        inv = 1.0 / t
+        half = C[:, 0] * inv + C[:, 1] + t * (C[:, 2] + t * (C[:, 3] + t * C[:, 4]))
+        dhalf = -C[:, 0] * inv * inv + C[:, 2] + t * (2.0 * C[:, 3] + 3.0 * t * C[:, 4])
+        return half, dhalf
+
+    def _lift(self, t, r):
+        """The same for lifts r (their middle segment)."""
+        h = self.lift_h[r]
+        rho = (t / h)[:, None, None]
+        E = _LIFT_E
+        H = E[0] + rho * (E[1] + rho * (E[2] + rho * E[3]))
+        dH = E[1] + rho * (2.0 * E[2] + 3.0 * rho * E[3])
+        g0, g3, g4 = (g[r] for g in self.lift_g)
+        rho2 = rho * rho
+        g = g0 + rho2 * rho * (g3 + rho * g4)
+        dg = rho2 * (3.0 * g3 + 4.0 * rho * g4)
+        w = np.linalg.solve(H, -g)                                   # (n, 4, 3)
+        dw = np.linalg.solve(H, -(dH @ w + dg)) / h[:, None, None]   # per τ
+        y = np.zeros((t.size, 6, 3))
+        y[:, _FREE] = w
+        y[:, 3] = self.lift_d[r]
+        dy = np.zeros_like(y)
+        dy[:, _FREE] = dw
+        my = np.einsum("ab,pbd->pad", _M_SYM, y)
+        half = 0.5 * np.einsum("pad,pad->p", y, my) / t
+        dhalf = np.einsum("pad,pad->p", dy, my) / t - half / t
+        return half, dhalf
+
+
 def optimize_pairs(terms: PairTerms, xa, xb, normal, alpha) -> np.ndarray:
     """The optimized durations τ (P,) s of the transitions (see the module docstring);
     τ₀ where nothing moves (``terms.still``); joins 0."""
@@ -262,20 +387,14 @@ def optimize_pairs(terms: PairTerms, xa, xb, normal, alpha) -> np.ndarray:
     lo = np.maximum(u0 - np.log(OPTIMIZED_RANGE), np.log(terms.minimum))
     hi = u0 + np.log(OPTIMIZED_RANGE)
     alpha = np.broadcast_to(np.asarray(alpha, dtype=float), (P,))
-    args = (xa, xb, terms.lift, terms.lift_h, normal, terms.vbar, terms.norm2, alpha)
-
-    def phi_grad(u, rows):
-        """Φ and dΦ/du at log durations u of pairs ``rows``."""
-        sub = tuple(x[rows] for x in args)
-        phi, _ = pair_criterion(np.exp(u), *sub)
-        cplx, _ = pair_criterion(np.exp(u + 1j * _STEP), *sub)
-        return phi, cplx.imag / _STEP
-
     out = tau0.copy()
     rows = np.flatnonzero(~terms.still & ~terms.join)
     if rows.size:
+        phi_grad = _Criterion(xa[rows], xb[rows], terms.lift[rows], terms.lift_h[rows],
+                              normal[rows], terms.vbar[rows], terms.norm2[rows],
+                              alpha[rows])
         grid = lo[rows, None] + (hi - lo)[rows, None] * np.linspace(0.0, 1.0, GRID)[None]
-        flat_rows = np.repeat(rows, GRID)
+        flat_rows = np.repeat(np.arange(rows.size), GRID)
         phi, g = phi_grad(grid.ravel(), flat_rows)
         phi = phi.reshape(-1, GRID)
         g = g.reshape(-1, GRID)
@@ -301,7 +420,7 @@ def optimize_pairs(terms: PairTerms, xa, xb, normal, alpha) -> np.ndarray:
             c = (a_ * fb - b_ * fa) / (fb - fa)
             bad = ~((c > a_) & (c < b_))
             c = np.where(bad, 0.5 * (a_ + b_), c)
-            _, fc = phi_grad(c, rows[idx])
+            _, fc = phi_grad(c, idx)
             neg = fc < 0
             # Illinois: halve the retained end's value when the same end stays twice.
             ua[idx] = np.where(neg, c, a_)
@@ -345,30 +464,52 @@ def bridges_by_shape(tau, terms: PairTerms, xa, xb, normal):
 
 def sample_bridges(tau, terms: PairTerms, xa, xb, normal, dt: float):
     """The bridges sampled every ``dt`` (the end time included): a list over pairs of
-    (times (m,), position, velocity, acceleration (m, 3)), W; joins give one sample.
+    (times (m,), position, velocity, acceleration (m, 3)), W; joins give one sample
+    (`bridge_samples`, split per pair)."""
+    counts, t, x, v, acc = bridge_samples(tau, terms, xa, xb, normal, dt)
+    cuts = np.cumsum(counts)[:-1]
+    return list(zip(*(np.split(y, cuts) for y in (t, x, v, acc)), strict=True))
+
+
+def bridge_samples(tau, terms: PairTerms, xa, xb, normal, dt: float):
+    """The bridges sampled every ``dt`` (the end time included), all pairs' samples
+    concatenated in pair order: counts (P,) and times (M,) s from each bridge's start,
+    positions, velocities, accelerations (M, 3), W; joins give one sample.
 
     Pairs of the same shape are solved at once; the samples are evaluated per segment
-    from its normalized quintic."""
-    out = [None] * tau.size
-    for rows, h, z in bridges_by_shape(tau, terms, xa, xb, normal):
+    from its normalized quintic, all at once."""
+    P = tau.size
+    counts = np.ones(P, dtype=int)
+    shapes = list(bridges_by_shape(tau, terms, xa, xb, normal))
+    ends = []
+    for rows, h, _ in shapes:
         breaks = np.concatenate([np.zeros((rows.size, 1)), np.cumsum(h, axis=1)], axis=1)
-        for j, p in enumerate(rows):
-            total = breaks[j, -1]
-            m = int(np.ceil(total / dt - 1e-9))
-            t = np.minimum(np.arange(m + 1) * dt, total)
-            out[p] = (t, *_evaluate(z[j], h[j], breaks[j], t))
-    for p in np.flatnonzero(terms.join):
-        out[p] = (np.zeros(1), xa[p, 0][None], xa[p, 1][None], xa[p, 2][None])
-    return out
+        counts[rows] = np.ceil(breaks[:, -1] / dt - 1e-9).astype(int) + 1
+        ends.append(breaks)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    M = int(offsets[-1])
+    t = np.zeros(M)
+    x, v, acc = np.empty((M, 3)), np.empty((M, 3)), np.empty((M, 3))
+    join = np.flatnonzero(terms.join)
+    x[offsets[join]], v[offsets[join]], acc[offsets[join]] = (xa[join, k] for k in range(3))
+    for (rows, h, z), breaks in zip(shapes, ends, strict=True):
+        n = counts[rows]
+        local = np.repeat(np.arange(rows.size), n)       # the bridge of each sample
+        k = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)   # its sample number
+        at = offsets[rows][local] + k
+        tt = np.minimum(k * dt, breaks[local, -1])
+        t[at] = tt
+        x[at], v[at], acc[at] = _evaluate_many(z, h, breaks, local, tt)
+    return counts, t, x, v, acc
 
 
-def _evaluate(z, h, breaks, t):
-    """Position, velocity, acceleration (m, 3) of the MJTF with states z (n, 3, 3) and
-    durations h (n−1,) at times t."""
-    seg = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, h.size - 1)
-    hs = h[seg][:, None]
-    s = ((t - breaks[seg]) / h[seg])[:, None]
-    a, b = z[seg], z[seg + 1]
+def _evaluate_many(z, h, breaks, owner, t):
+    """Position, velocity, acceleration (m, 3) of many MJTFs: states z (k, n, 3, 3),
+    durations h (k, n−1), breaks (k, n), at times t (m,) of MJTFs ``owner`` (m,)."""
+    seg = np.clip(np.sum(breaks[owner] <= t[:, None], axis=1) - 1, 0, h.shape[1] - 1)
+    hs = h[owner, seg][:, None]
+    s = ((t - breaks[owner, seg]) / h[owner, seg])[:, None]
+    a, b = z[owner, seg], z[owner, seg + 1]
     y = np.stack([a[:, 0], hs * a[:, 1], hs * hs * a[:, 2], b[:, 0], hs * b[:, 1],
                   hs * hs * b[:, 2]], axis=1)       # (m, 6, 3)
     c = np.einsum("ij,mjd->mid", basis.HERMITE, y)  # (m, 6, 3)
@@ -384,4 +525,5 @@ def _evaluate(z, h, breaks, t):
 
 
 __all__ = ["Ends", "PairTerms", "bridge_h", "bridge_states", "bridges_by_shape", "item_ends",
-           "optimize_pairs", "pair_criterion", "pair_terms", "sample_bridges"]
+           "optimize_pairs", "pair_criterion", "pair_terms", "bridge_samples",
+           "sample_bridges"]

@@ -155,7 +155,7 @@ def run_chunk(task) -> ChunkResult:
 def _run_chunk(task) -> ChunkResult:
     import time
 
-    from planner.compose.pairwise import optimize_pairs, pair_criterion, pair_terms, sample_bridges
+    from planner.compose.pairwise import bridge_samples, optimize_pairs, pair_criterion, pair_terms
 
     ctx, a, b = task
     a = np.asarray(a, dtype=int)
@@ -174,14 +174,13 @@ def _run_chunk(task) -> ChunkResult:
                            terms.lift_h, normal, terms.vbar, terms.norm2, alpha)
     jv = np.where(terms.join, 0.0, jv)
     duration = np.where(terms.join, 0.0, tau + np.where(lifted, 2 * terms.lift_h, 0.0))
-    samples = sample_bridges(tau, terms, xa, xb, normal, ctx.step)
-    counts = np.array([s[0].size for s in samples])
+    counts, t_all, p_all, v_all, acc_all = bridge_samples(tau, terms, xa, xb, normal,
+                                                          ctx.step)
     offsets = np.concatenate([[0], np.cumsum(counts)])
-    t_all = np.concatenate([s[0] for s in samples])
     R = np.asarray(ctx.X_BW)[:3, :3]
-    p_all = np.concatenate([s[1] for s in samples]) @ R.T + np.asarray(ctx.X_BW)[:3, 3]
-    v_all = np.concatenate([s[2] for s in samples]) @ R.T
-    acc_all = np.concatenate([s[3] for s in samples]) @ R.T
+    p_all = p_all @ R.T + np.asarray(ctx.X_BW)[:3, 3]
+    v_all = v_all @ R.T
+    acc_all = acc_all @ R.T
     owner = np.repeat(np.arange(P), counts)
     M = t_all.size
     jerk = _jerk(tau, terms, xa, xb, normal)

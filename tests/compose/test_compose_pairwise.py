@@ -137,3 +137,143 @@ def test_pairwise_refuses_variability():
         translation=[0.05, 0, 0]))]
     with pytest.raises(InputError, match="variability"):
         compose(items, method="pairwise", variability=Variability(points=1e-3), seed=1)
+
+
+def _ends(text="hey you"):
+    from planner.compose.assemble import own_trajectory, place
+
+    placed = [place(it) for it in text_items(text)]
+    for q in placed:
+        q.trajectory = own_trajectory(q)
+    return item_ends(placed)
+
+
+def _all_pairs(ends, contact):
+    """Every ordered pair of items that moves: lifts (contact inferred, between
+    letters) or one segment (contact)."""
+    K = ends.exit.shape[0]
+    a, b = (x.ravel() for x in np.meshgrid(np.arange(K), np.arange(K), indexing="ij"))
+    terms = pair_terms(ends, a, b, contact=np.full(a.size, contact))
+    keep = ~terms.join & ~terms.still
+    a, b = a[keep], b[keep]
+    terms = pair_terms(ends, a, b, contact=np.full(a.size, contact))
+    return terms, ends.exit[a], ends.entry[b], ends.normal[b]
+
+
+@pytest.mark.parametrize("contact", [-1, 1])
+def test_the_closed_form_search_criterion_is_pair_criterion_and_its_derivative(contact):
+    from planner.compose.pairwise import _STEP, _Criterion
+
+    terms, xa, xb, normal = _all_pairs(_ends(), contact)
+    lifted = terms.lift > 0
+    assert lifted.mean() > 0.5 if contact < 0 else not lifted.any()
+    P = terms.gap.size
+    alpha = np.linspace(0.5, 0.99, P)
+    args = (xa, xb, terms.lift, terms.lift_h, normal, terms.vbar, terms.norm2, alpha)
+    crit = _Criterion(*args)
+    rng = np.random.default_rng(3)
+    u = np.log(terms.approximated) + rng.uniform(-np.log(100), np.log(100), P)
+    phi, grad = crit(u, np.arange(P))
+    ref, _ = pair_criterion(np.exp(u), *args)
+    cplx, _ = pair_criterion(np.exp(u + 1j * _STEP), *args)
+    np.testing.assert_allclose(phi, ref, rtol=1e-11)
+    np.testing.assert_allclose(grad, cplx.imag / _STEP, rtol=1e-8, atol=1e-9)
+    # a subset in another order gives the same values
+    idx = rng.permutation(P)[:P // 2]
+    sub = crit(u[idx], idx)
+    np.testing.assert_array_equal(sub[0], phi[idx])
+    np.testing.assert_array_equal(sub[1], grad[idx])
+
+
+@pytest.mark.parametrize("contact", [-1, 1])
+def test_optimized_pair_durations_are_the_roots_scipy_finds(contact):
+    from scipy.optimize import brentq
+
+    from planner.compose.pairwise import _STEP, OPTIMIZED_RANGE
+
+    terms, xa, xb, normal = _all_pairs(_ends("hey"), contact)
+    P = terms.gap.size
+    alpha = np.full(P, 0.98)
+    tau = optimize_pairs(terms, xa, xb, normal, alpha)
+    inside = 0
+    for k in range(P):
+        args = [x[k:k + 1] for x in (xa, xb, terms.lift, terms.lift_h, normal, terms.vbar,
+                                     terms.norm2, alpha)]
+
+        def grad(u, args=args):
+            """dΦ/du of pair k by the complex step of pair_criterion."""
+            return pair_criterion(np.exp(np.array([u + 1j * _STEP])), *args)[0][0].imag / _STEP
+
+        lo = max(np.log(terms.approximated[k] / OPTIMIZED_RANGE), np.log(terms.minimum[k]))
+        hi = np.log(terms.approximated[k] * OPTIMIZED_RANGE)
+        u = np.log(tau[k])
+        if u <= lo + 1e-15:
+            assert grad(lo) >= 0
+            continue
+        if u >= hi - 1e-15:
+            assert grad(hi) <= 0
+            continue
+        inside += 1
+        a, b = max(lo, u - 1e-3), min(hi, u + 1e-3)
+        assert grad(a) < 0 < grad(b)
+        root = brentq(grad, a, b, xtol=1e-15, rtol=1e-15)
+        assert u == pytest.approx(root, rel=1e-12, abs=1e-13)
+    assert inside >= P // 2
+
+
+def _evaluate_one(z, h, breaks, t):
+    """One MJTF (states z (n, 3, 3), durations h (n−1,), breaks (n,)) at times t: the
+    per-bridge evaluation the flat one replaced."""
+    from planner.mj import basis
+
+    seg = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, h.size - 1)
+    hs = h[seg][:, None]
+    s = ((t - breaks[seg]) / h[seg])[:, None]
+    a, b = z[seg], z[seg + 1]
+    y = np.stack([a[:, 0], hs * a[:, 1], hs * hs * a[:, 2], b[:, 0], hs * b[:, 1],
+                  hs * hs * b[:, 2]], axis=1)
+    c = np.einsum("ij,mjd->mid", basis.HERMITE, y)
+    powers = s ** np.arange(6)[None]
+    dpow = np.zeros_like(powers)
+    dpow[:, 1:] = np.arange(1, 6) * s ** np.arange(5)[None]
+    ddpow = np.zeros_like(powers)
+    ddpow[:, 2:] = np.arange(2, 6) * np.arange(1, 5) * s ** np.arange(4)[None]
+    return (np.einsum("mi,mid->md", powers, c), np.einsum("mi,mid->md", dpow, c) / hs,
+            np.einsum("mi,mid->md", ddpow, c) / hs**2)
+
+
+def test_bridge_samples_are_each_bridge_evaluated_on_its_own():
+    from planner.compose.pairwise import bridge_samples, bridges_by_shape, sample_bridges
+
+    ends = _ends("hey")
+    t1, xa1, xb1, n1 = _all_pairs(ends, -1)
+    t2, xa2, xb2, n2 = _all_pairs(ends, 1)
+    # lifts, one-segment bridges and a join (an item to itself) mixed
+    terms = type(t1)(**{f: np.concatenate([getattr(t1, f), getattr(t2, f)])
+                        for f in t1.__dataclass_fields__})
+    xa, xb, normal = np.concatenate([xa1, xa2]), np.concatenate([xb1, xb2]), \
+        np.concatenate([n1, n2])
+    order = np.random.default_rng(5).permutation(terms.gap.size)
+    terms = type(terms)(**{f: getattr(terms, f)[order] for f in terms.__dataclass_fields__})
+    xa, xb, normal = xa[order], xb[order], normal[order]
+    terms = type(terms)(**{f: getattr(terms, f).copy() for f in terms.__dataclass_fields__})
+    terms.join[3] = True                     # a join: one sample, the exit state
+    tau = optimize_pairs(terms, xa, xb, normal, np.full(terms.gap.size, 0.98))
+    counts, t, x, v, acc = bridge_samples(tau, terms, xa, xb, normal, 0.01)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    assert counts[3] == 1 and t[offsets[3]] == 0.0
+    np.testing.assert_array_equal(np.stack([x, v, acc])[:, offsets[3]], xa[3])
+    for rows, h, z in bridges_by_shape(tau, terms, xa, xb, normal):
+        for j, p in enumerate(rows):
+            breaks = np.r_[0.0, np.cumsum(h[j])]
+            m = int(np.ceil(breaks[-1] / 0.01 - 1e-9))
+            tt = np.minimum(np.arange(m + 1) * 0.01, breaks[-1])
+            span = slice(offsets[p], offsets[p + 1])
+            np.testing.assert_array_equal(t[span], tt)
+            for got, want in zip((x[span], v[span], acc[span]),
+                                 _evaluate_one(z[j], h[j], breaks, tt), strict=True):
+                np.testing.assert_array_equal(got, want)
+    listed = sample_bridges(tau, terms, xa, xb, normal, 0.01)
+    for p in (0, 3, terms.gap.size - 1):
+        for got, want in zip(listed[p], (t, x, v, acc), strict=True):
+            np.testing.assert_array_equal(got, want[offsets[p]:offsets[p + 1]])
