@@ -278,6 +278,8 @@ def _lift_matrices():
 
 
 _LIFT_E = _lift_matrices()
+#: _M_SYM in the order (V1, A1, V2, A2, Δx) of a lift's middle segment.
+_M_LIFT = _M_SYM[np.ix_([1, 2, 4, 5, 3], [1, 2, 4, 5, 3])]
 
 
 class _Criterion:
@@ -324,8 +326,9 @@ class _Criterion:
         g3[:, 1] = np.einsum("j,pjd->pd", K[5, :3], k0)
         g4[:, 2] = np.einsum("j,pjd->pd", K[1, 3:], k2)
         g3[:, 3] = np.einsum("j,pjd->pd", K[2, 3:], k2)
-        self.lift_g = g0, g3, g4
-        self.lift_h, self.lift_d = lift_h[lifted], d
+        # (4, 3, p): the bridges along the last axis, for contiguous elementwise steps
+        self.lift_g = tuple(np.ascontiguousarray(np.moveaxis(g, 0, 2)) for g in (g0, g3, g4))
+        self.lift_h, self.lift_d = lift_h[lifted], np.ascontiguousarray(d.T)   # d (3, p)
         self.lift_c = np.einsum("pd,pd->p", vbar[lifted], d) / norm2[lifted]
 
     def __call__(self, u, idx):
@@ -355,26 +358,48 @@ class _Criterion:
         return half, dhalf
 
     def _lift(self, t, r):
-        """The same for lifts r (their middle segment)."""
+        """The same for lifts r (their middle segment): H's Cholesky factor written out
+        (H is symmetric positive definite; only its 2×2 diagonal blocks depend on ρ)."""
         h = self.lift_h[r]
-        rho = (t / h)[:, None, None]
-        E = _LIFT_E
-        H = E[0] + rho * (E[1] + rho * (E[2] + rho * E[3]))
-        dH = E[1] + rho * (2.0 * E[2] + 3.0 * rho * E[3])
-        g0, g3, g4 = (g[r] for g in self.lift_g)
+        rho = t / h
         rho2 = rho * rho
-        g = g0 + rho2 * rho * (g3 + rho * g4)
-        dg = rho2 * (3.0 * g3 + 4.0 * rho * g4)
-        w = np.linalg.solve(H, -g)                                   # (n, 4, 3)
-        dw = np.linalg.solve(H, -(dH @ w + dg)) / h[:, None, None]   # per τ
-        y = np.zeros((t.size, 6, 3))
-        y[:, _FREE] = w
-        y[:, 3] = self.lift_d[r]
-        dy = np.zeros_like(y)
-        dy[:, _FREE] = dw
-        my = np.einsum("ab,pbd->pad", _M_SYM, y)
-        half = 0.5 * np.einsum("pad,pad->p", y, my) / t
-        dhalf = np.einsum("pad,pad->p", dy, my) / t - half / t
+        rho3 = rho2 * rho
+        E0, E1, E2, E3 = _LIFT_E
+        g0, g3, g4 = (g[..., r] for g in self.lift_g)   # (4, 3, n)
+        # LLᵀ = H
+        l00 = np.sqrt(E0[0, 0] + rho3 * E3[0, 0])
+        l10 = (E0[0, 1] + rho2 * E2[0, 1]) / l00
+        l20, l30 = E0[0, 2] / l00, E0[0, 3] / l00
+        l11 = np.sqrt(E0[1, 1] + rho * E1[1, 1] - l10 * l10)
+        l21, l31 = (E0[1, 2] - l20 * l10) / l11, (E0[1, 3] - l30 * l10) / l11
+        l22 = np.sqrt(E0[2, 2] + rho3 * E3[2, 2] - l20 * l20 - l21 * l21)
+        l32 = (E0[2, 3] + rho2 * E2[2, 3] - l30 * l20 - l31 * l21) / l22
+        l33 = np.sqrt(E0[3, 3] + rho * E1[3, 3] - l30 * l30 - l31 * l31 - l32 * l32)
+
+        def solve(b0, b1, b2, b3):
+            y0 = b0 / l00
+            y1 = (b1 - l10 * y0) / l11
+            y2 = (b2 - l20 * y0 - l21 * y1) / l22
+            x3 = (b3 - l30 * y0 - l31 * y1 - l32 * y2) / l33 / l33
+            x2 = (y2 - l32 * x3) / l22
+            x1 = (y1 - l21 * x2 - l31 * x3) / l11
+            return (y0 - l10 * x1 - l20 * x2 - l30 * x3) / l00, x1, x2, x3
+
+        w = solve(-(g0[0] + rho3 * rho * g4[0]), -(g0[1] + rho3 * g3[1]),
+                  -(g0[2] + rho3 * rho * g4[2]), -(g0[3] + rho3 * g3[3]))
+        # H′W + g′ (H′ block diagonal)
+        dw = solve(-(3 * rho2 * E3[0, 0] * w[0] + 2 * rho * E2[0, 1] * w[1]
+                     + 4 * rho3 * g4[0]),
+                   -(2 * rho * E2[0, 1] * w[0] + E1[1, 1] * w[1] + 3 * rho2 * g3[1]),
+                   -(3 * rho2 * E3[2, 2] * w[2] + 2 * rho * E2[2, 3] * w[3]
+                     + 4 * rho3 * g4[2]),
+                   -(2 * rho * E2[2, 3] * w[2] + E1[3, 3] * w[3] + 3 * rho2 * g3[3]))
+        n = t.size
+        y = np.stack([*w, self.lift_d[:, r]], axis=-1).reshape(3 * n, 5)  # V1 A1 V2 A2 Δx
+        my = y @ _M_LIFT
+        half = 0.5 * np.sum(y * my, axis=1).reshape(3, n).sum(axis=0) / t
+        dy = np.stack(dw, axis=-1).reshape(3 * n, 4)
+        dhalf = np.sum(dy * my[:, :4], axis=1).reshape(3, n).sum(axis=0) / h / t - half / t
         return half, dhalf
 
 
@@ -505,23 +530,36 @@ def bridge_samples(tau, terms: PairTerms, xa, xb, normal, dt: float):
 
 def _evaluate_many(z, h, breaks, owner, t):
     """Position, velocity, acceleration (m, 3) of many MJTFs: states z (k, n, 3, 3),
-    durations h (k, n−1), breaks (k, n), at times t (m,) of MJTFs ``owner`` (m,)."""
+    durations h (k, n−1), breaks (k, n), at times t (m,) of MJTFs ``owner`` (m,).
+
+    Each segment's normalized quintic c = HERMITE·y and its power series, written out
+    per coefficient (HERMITE's zeros skipped; the sums in the same order as a matrix
+    product's), on (3, m) arrays."""
     seg = np.clip(np.sum(breaks[owner] <= t[:, None], axis=1) - 1, 0, h.shape[1] - 1)
-    hs = h[owner, seg][:, None]
-    s = ((t - breaks[owner, seg]) / h[owner, seg])[:, None]
-    a, b = z[owner, seg], z[owner, seg + 1]
-    y = np.stack([a[:, 0], hs * a[:, 1], hs * hs * a[:, 2], b[:, 0], hs * b[:, 1],
-                  hs * hs * b[:, 2]], axis=1)       # (m, 6, 3)
-    c = np.einsum("ij,mjd->mid", basis.HERMITE, y)  # (m, 6, 3)
-    powers = s ** np.arange(6)[None]
-    dpow = np.zeros_like(powers)
-    dpow[:, 1:] = np.arange(1, 6) * s ** np.arange(5)[None]
-    ddpow = np.zeros_like(powers)
-    ddpow[:, 2:] = np.arange(2, 6) * np.arange(1, 5) * s ** np.arange(4)[None]
-    x = np.einsum("mi,mid->md", powers, c)
-    v = np.einsum("mi,mid->md", dpow, c) / hs
-    acc = np.einsum("mi,mid->md", ddpow, c) / hs**2
-    return x, v, acc
+    hk = h[owner, seg]
+    s = (t - breaks[owner, seg]) / hk
+    za = np.moveaxis(z, (2, 3), (0, 1))              # (state, axis, k, n)
+    a, b = za[:, :, owner, seg], za[:, :, owner, seg + 1]   # (3, 3, m)
+    y = (a[0], hk * a[1], hk * hk * a[2], b[0], hk * b[1], hk * hk * b[2])
+    c = []
+    for row in basis.HERMITE:
+        total = None
+        for coef, yj in zip(row, y, strict=True):
+            if coef != 0.0:
+                term = coef * yj
+                total = term if total is None else total + term
+        c.append(total)
+    sp = [s ** i for i in range(6)]
+    x = c[0] * sp[0]
+    v = c[1] * sp[0]
+    acc = c[2] * (2 * sp[0])
+    for i in range(1, 6):
+        x = x + c[i] * sp[i]
+    for i in range(2, 6):
+        v = v + c[i] * (i * sp[i - 1])
+    for i in range(3, 6):
+        acc = acc + c[i] * ((i * (i - 1)) * sp[i - 2])
+    return x.T, (v / hk).T, (acc / hk**2).T
 
 
 __all__ = ["Ends", "PairTerms", "bridge_h", "bridge_states", "bridges_by_shape", "item_ends",
