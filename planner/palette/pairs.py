@@ -298,7 +298,9 @@ def _follow(robot, X, ref, q_prev0, ok, counts, offsets):
     differ from it by π (an odd multiple) in q1, so they are at least π − |Δq1| − 1e-9 away;
     a sample where that does not prove the nearest of the 4 nearest among the 8 (a step
     near π/2 or beyond, none of the 4 usable) is solved on all 8, and a pair that changes
-    shoulder there is solved on all 8 from then on."""
+    shoulder there is solved on all 8 from then on. The samples up to a pair's first step
+    that does not stay on its first sample's branch (or is not so proven, or jumps) are
+    chosen all at once; only from there is a pair walked sample by sample (`_walk`)."""
     from planner.tolerances import JUMP_THRESHOLD
 
     P = counts.size
@@ -321,25 +323,63 @@ def _follow(robot, X, ref, q_prev0, ok, counts, offsets):
 
     has = counts > 0
     first = offsets[:-1][has]
-    best0, _, _ = nearest(full(first), q_prev0[has])
+    best0, step0, chosen0 = nearest(full(first), q_prev0[has])
     shoulder = np.zeros(P, dtype=int)
     shoulder[has] = best0 // 4
     owner = np.repeat(np.arange(P), counts)
     sol = robot.reachability(X, q_ref=ref, shoulder=shoulder[owner])
     cand = np.where((sol.status == 0)[..., None], sol.q, np.nan)       # (M, 4, 6)
-    prev = q_prev0.copy()
+    # The first sample: the nearest of the 8 (solved above).
     alive = ok.copy()
-    switched = np.zeros(P, dtype=bool)
+    pick = alive[has]
+    q[first[pick]] = chosen0[pick]
+    bad = np.flatnonzero(has)[pick & (step0 > JUMP_THRESHOLD)]
+    alive[bad] = False
+    broken[bad] = True
+    # The later ones, all at once, as if every pair stayed on its first sample's branch:
+    # where each step's nearest of the 4 is that branch, provably the nearest of the 8,
+    # and no jump, that is what the walk sample by sample chooses. From a pair's first
+    # sample where not, the walk goes on sample by sample.
+    branch = np.zeros(P, dtype=int)
+    branch[has] = best0 % 4
+    local = np.arange(M) - offsets[:-1][owner]
+    rest = np.flatnonzero(alive[owner] & (local > 0))
+    start = counts.copy()                 # each pair's first sample not so chosen
+    if rest.size:
+        b = branch[owner[rest]]
+        prev = np.where((local[rest] == 1)[:, None], q[rest - 1], cand[rest - 1, b])
+        best, step, chosen = nearest(cand[rest], prev)
+        good = (best == b) & (np.pi - 1e-9 - np.abs(chosen[:, 0] - prev[:, 0]) > step) & \
+            (step <= JUMP_THRESHOLD)
+        q[rest] = chosen
+        np.minimum.at(start, owner[rest[~good]], local[rest[~good]])
+    redo = alive & (start < counts)
+    if redo.any():
+        rows = np.flatnonzero(redo)
+        for p in rows:       # the choices from there on: the walk's
+            q[offsets[p] + start[p]:offsets[p + 1]] = np.nan
+        _walk(q, cand, full, nearest, redo, start, counts, offsets, shoulder, broken)
+    return q, broken
+
+
+def _walk(q, cand, full, nearest, alive, start, counts, offsets, shoulder, broken):
+    """`_follow`'s walk sample by sample for the pairs ``alive`` from their sample
+    ``start`` (≥ 1) on: at each sample the nearest of the 4 candidates to the previous
+    joints, or of the 8 where that is not proven (see `_follow`); a jump stops a pair."""
+    from planner.tolerances import JUMP_THRESHOLD
+
+    prev = np.zeros((counts.size, 6))
+    rows = np.flatnonzero(alive)
+    prev[rows] = q[offsets[rows] + start[rows] - 1]
+    switched = np.zeros(counts.size, dtype=bool)
     bound = np.pi - 1e-9
-    for j in range(int(counts.max())):
-        rows = np.flatnonzero(alive & (counts > j))
+    for j in range(int(start[rows].min()), int(counts.max())):
+        rows = np.flatnonzero(alive & (counts > j) & (start <= j))
         if rows.size == 0:
             continue
         at = offsets[rows] + j
         _, step, chosen = nearest(cand[at], prev[rows])
         proven = ~switched[rows] & (bound - np.abs(chosen[:, 0] - prev[rows, 0]) > step)
-        if j == 0:
-            proven[:] = False
         redo = np.flatnonzero(~proven)
         if redo.size:
             b8, step[redo], chosen[redo] = nearest(full(at[redo]), prev[rows[redo]])
@@ -349,7 +389,6 @@ def _follow(robot, X, ref, q_prev0, ok, counts, offsets):
         bad = rows[step > JUMP_THRESHOLD]
         alive[bad] = False
         broken[bad] = True
-    return q, broken
 
 
 def _jerk(tau, terms, xa, xb, normal) -> np.ndarray:

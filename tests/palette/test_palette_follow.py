@@ -62,3 +62,39 @@ def test_following_one_shoulder_equals_following_all_eight():
     assert want_broken[:8].all() and not want_broken[8:12].all()
     assert np.array_equal(got_q, want_q, equal_nan=True)
     assert np.array_equal(got_broken, want_broken)
+
+
+def test_only_the_pairs_that_leave_their_branch_are_walked_sample_by_sample(monkeypatch):
+    """The smooth pairs are chosen all at once; the walk sample by sample starts at a
+    pair's first step that is not the same branch, provably nearest and under the jump."""
+    from planner.palette import pairs
+
+    robot = robots.load("fanuc_lrmate200ic")
+    rng = np.random.default_rng(4)
+    P, n = 12, 40
+    lo, hi = robot.joint_limits
+    start = rng.uniform(np.maximum(lo, -2.0), np.minimum(hi, 2.0), (P, 6))
+    start[:, 4] = np.where(np.abs(start[:, 4]) < 0.3, 0.6, start[:, 4])
+    s = np.linspace(0.0, 1.0, n)[None, :, None]
+    path = start[:, None] + s * rng.normal(0.0, 0.05, (P, 1, 6))
+    path[:3, 25:, 0] += 1.6              # jumps at sample 25
+    counts = np.full(P, n)
+    X = robot.fk(path.reshape(-1, 6))
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    owner = np.repeat(np.arange(P), counts)
+    walked = []
+    walk = pairs._walk
+
+    def spy(q, cand, full, nearest, alive, begin, *rest):
+        walked.append((np.flatnonzero(alive), begin[alive].copy()))
+        return walk(q, cand, full, nearest, alive, begin, *rest)
+
+    monkeypatch.setattr(pairs, "_walk", spy)
+    ok = np.ones(P, dtype=bool)
+    got_q, got_broken = _follow(robot, X, start[owner], start, ok, counts, offsets)
+    want_q, want_broken = follow_all_eight(robot, X, start[owner], start, ok, counts, offsets)
+    assert np.array_equal(got_q, want_q, equal_nan=True)
+    assert np.array_equal(got_broken, want_broken)
+    assert want_broken[:3].all() and not want_broken[3:].any()
+    (rows, begin), = walked
+    assert list(rows) == [0, 1, 2] and list(begin) == [25, 25, 25]
