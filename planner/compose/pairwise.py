@@ -532,15 +532,15 @@ def _evaluate_many(z, h, breaks, owner, t):
     """Position, velocity, acceleration (m, 3) of many MJTFs: states z (k, n, 3, 3),
     durations h (k, n−1), breaks (k, n), at times t (m,) of MJTFs ``owner`` (m,).
 
-    Each segment's normalized quintic c = HERMITE·y and its power series, written out
-    per coefficient (HERMITE's zeros skipped; the sums in the same order as a matrix
-    product's), on (3, m) arrays."""
+    Each segment's normalized quintic c = HERMITE·y (once per segment), and its power
+    series at the times, written out per coefficient (HERMITE's zeros skipped; the sums in
+    the same order as a matrix product's), on (3, m) arrays."""
     seg = np.clip(np.sum(breaks[owner] <= t[:, None], axis=1) - 1, 0, h.shape[1] - 1)
     hk = h[owner, seg]
     s = (t - breaks[owner, seg]) / hk
     za = np.moveaxis(z, (2, 3), (0, 1))              # (state, axis, k, n)
-    a, b = za[:, :, owner, seg], za[:, :, owner, seg + 1]   # (3, 3, m)
-    y = (a[0], hk * a[1], hk * hk * a[2], b[0], hk * b[1], hk * hk * b[2])
+    a, b = za[:, :, :, :-1], za[:, :, :, 1:]         # (3, 3, k, n − 1) per segment
+    y = (a[0], h * a[1], h * h * a[2], b[0], h * b[1], h * h * b[2])
     c = []
     for row in basis.HERMITE:
         total = None
@@ -548,7 +548,7 @@ def _evaluate_many(z, h, breaks, owner, t):
             if coef != 0.0:
                 term = coef * yj
                 total = term if total is None else total + term
-        c.append(total)
+        c.append(total[:, owner, seg])               # (3, m)
     sp = [s ** i for i in range(6)]
     x = c[0] * sp[0]
     v = c[1] * sp[0]

@@ -223,23 +223,25 @@ def _run_chunk(task) -> ChunkResult:
         from planner.robots.mapping.limits import check_limits
         from planner.robots.mapping.map import joint_torques
 
-        V = np.concatenate([np.zeros((M, 3)), v_all], axis=1)[live]
-        A = np.concatenate([np.zeros((M, 3)), acc_all], axis=1)[live]
+        V = np.zeros((int(live.sum()), 6))      # (the TCP's orientation is fixed)
+        A = np.zeros_like(V)
+        V[:, 3:], A[:, 3:] = v_all[live], acc_all[live]
         _, c_l, qd_l, qdd_l = kin.resolve_rates(q[live], V, A)
         qd[live], qdd[live], cond[live] = qd_l, qdd_l, c_l
         sing = np.zeros(P, dtype=bool)
-        np.logical_or.at(sing, owner[live], ~(c_l <= OMEGA_MAX))
+        sing[owner[live][~(c_l <= OMEGA_MAX)]] = True
         reason[sing & ok] = "singular: the Jacobian's condition number exceeds " \
             f"{OMEGA_MAX:g}"
         ok &= ~sing
         live = ok[owner]
     if live.any():
         lim = ctx.limits
-        tau_j = joint_torques(robot, q[live], qd[live], qdd[live], ctx.payload) \
+        ql, qdl, qddl = q[live], qd[live], qdd[live]
+        tau_j = joint_torques(robot, ql, qdl, qddl, ctx.payload) \
             if lim.torque is not None else None
         # One time axis for the chunk: each pair's samples after the previous pair's.
         t_glob = t_all[live] + (float(t_all.max()) + 1.0) * owner[live]
-        report = check_limits(robot, t_glob, q[live], qd[live], qdd[live], tau_j,
+        report = check_limits(robot, t_glob, ql, qdl, qddl, tau_j,
                               limits=lim, tcp_acceleration=acc_all[live])
         own = owner[live]
         for v in report.violations:
@@ -251,23 +253,25 @@ def _run_chunk(task) -> ChunkResult:
             ok[hit] = False
         starts = np.flatnonzero(np.r_[True, own[1:] != own[:-1]])
         pairs_l = own[starts]
-        for col, (values, bound) in enumerate(((qd[live], lim.velocity),
-                                               (qdd[live], lim.acceleration),
+        # (each pair's extremes over its samples first, then over the joints: the same)
+        for col, (values, bound) in enumerate(((qdl, lim.velocity),
+                                               (qddl, lim.acceleration),
                                                (tau_j, lim.torque))):
             if values is None or bound is None:
                 continue
-            ratio = np.max(np.abs(values) / bound, axis=1)
-            peak[pairs_l, col] = np.maximum.reduceat(ratio, starts)
+            ratio = np.maximum.reduceat(np.abs(values) / bound, starts, axis=0)
+            peak[pairs_l, col] = np.max(ratio, axis=1)
         if lim.tcp_acceleration is not None:
             ratio = np.linalg.norm(acc_all[live], axis=1) / lim.tcp_acceleration
             peak[pairs_l, 3] = np.maximum.reduceat(ratio, starts)
         if lim.lower is not None:
-            ql = q[live]
-            m = np.min(np.minimum(ql - lim.lower, lim.upper - ql), axis=1)
+            m = np.min(np.minimum.reduceat(np.minimum(ql - lim.lower, lim.upper - ql), starts,
+                                           axis=0), axis=1)
             for c in lim.coupled:
                 v = c.value(ql)
-                m = np.minimum(m, np.minimum(v - c.lower, c.upper - v))
-            margin[pairs_l] = np.minimum.reduceat(m, starts)
+                m = np.minimum(m, np.minimum.reduceat(np.minimum(v - c.lower, c.upper - v),
+                                                      starts))
+            margin[pairs_l] = m
         cond_max[pairs_l] = np.maximum.reduceat(cond[live], starts)
         live = ok[owner]
     if live.any():

@@ -57,3 +57,25 @@ def test_an_item_out_of_reach_makes_its_pairs_infeasible(tmp_path):
     bad = (r.a == 2) | (r.b == 2)
     assert not r.feasible[bad].any() and r.feasible[~bad].all()
     assert set(r.reason[bad]) == {"item A is infeasible", "item B is infeasible"}
+
+
+def test_the_peaks_and_margins_are_each_pairs_sample_extremes(tmp_path):
+    path = tmp_path / "palette.yaml"
+    path.write_text(palette_text(), encoding="utf-8")
+    _, data, ctx, _ = prepare(load_show(path))
+    K = len(data)
+    a, b = np.repeat(np.arange(K), K), np.tile(np.arange(K), K)
+    r = run_chunk((ctx, a, b))
+    lim = ctx.limits
+    assert r.feasible.all() and lim.velocity is not None and lim.lower is not None
+    for p in range(a.size):
+        span = slice(r.offsets[p], r.offsets[p + 1])
+        q, qd, qdd = r.q[span], r.qd[span], r.qdd[span]
+        assert r.peak[p, 0] == np.max(np.abs(qd) / lim.velocity)
+        assert r.peak[p, 1] == np.max(np.abs(qdd) / lim.acceleration)
+        margin = np.min(np.minimum(q - lim.lower, lim.upper - q))
+        for c in lim.coupled:
+            v = c.value(q)
+            margin = min(margin, np.min(np.minimum(v - c.lower, c.upper - v)))
+        assert r.margin[p] == margin
+        assert 0 < r.margin[p] and 0 < r.peak[p, 0] < 1
