@@ -319,7 +319,10 @@ def _follow(robot, X, ref, q_prev0, ok, counts, offsets):
         return np.where((sol.status == 0)[..., None], sol.q, np.nan)     # (n, 8, 6)
 
     def nearest(c, prev):
-        dist = np.max(np.abs(c - prev[:, None, :]), axis=2)
+        # max |Δq| over the joints, a joint at a time (the same max, NaN kept)
+        dist = np.abs(c[..., 0] - prev[:, None, 0])
+        for k in range(1, 6):
+            dist = np.maximum(dist, np.abs(c[..., k] - prev[:, None, k]))
         dist = np.where(np.isnan(dist), np.inf, dist)
         best = np.argmin(dist, axis=1)
         n = np.arange(c.shape[0])
