@@ -21,10 +21,11 @@ starts, at most `JOIN_TOLERANCE` away): nothing of an item depends on its neighb
 The minimization is a 1-D problem per pair, vectorized over many pairs: Φ and dΦ/du
 (u = log τ; both in closed form per pair, `_Criterion`: the derivative exact) on a grid of
 `GRID` log durations over the bounds, then the root of dΦ/du in the bracket around the
-grid's smallest Φ by safeguarded secant steps (Illinois) to 1e-14 in u; at a bound when
-dΦ/du pushes outwards there. `pair_criterion` is tested equal to
-`planner.compose.criterion.transition_criterion` on the same pair, and the closed form
-equal to `pair_criterion` and its complex-step derivative.
+grid's smallest Φ by Newton steps (d²Φ/du² in closed form too; bisection where a step
+would leave the bracket) to 1e-14 in u; at a bound when dΦ/du pushes outwards there.
+`pair_criterion` is tested equal to `planner.compose.criterion.transition_criterion` on
+the same pair, and the closed form equal to `pair_criterion` and its complex-step
+derivative.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ from planner.mj import basis
 
 #: Log-duration grid points of the 1-D search (before the bracketed root finding).
 GRID = 12
-#: Secant (Illinois) iterations in the bracket; convergence is checked in u.
+#: Newton iterations in the bracket (at most); convergence is checked in u.
 ROOT_ITERATIONS = 60
 #: A complex step for dΦ/du by `pair_criterion` (exact to rounding: no subtraction).
 _STEP = 1e-30
@@ -331,10 +332,12 @@ class _Criterion:
         self.lift_h, self.lift_d = lift_h[lifted], np.ascontiguousarray(d.T)   # d (3, p)
         self.lift_c = np.einsum("pd,pd->p", vbar[lifted], d) / norm2[lifted]
 
-    def __call__(self, u, idx):
+    def __call__(self, u, idx, curvature=False):
+        """Φ, dΦ/du (and with ``curvature`` d²Φ/du²) at log durations u of bridges idx."""
         tau = np.exp(u)
         phi = np.empty(u.size)
         grad = np.empty(u.size)
+        curv = np.empty(u.size) if curvature else None
         lifted = self.lifted[idx]
         for mask, fn, const in ((~lifted, self._plain, self.plain_c),
                                 (lifted, self._lift, self.lift_c)):
@@ -342,22 +345,28 @@ class _Criterion:
                 t = tau[mask]
                 k = idx[mask]
                 r = self.where[k]
-                half, dhalf = fn(t, r)
+                half, dhalf, ddhalf = fn(t, r, curvature)
                 a, n2 = self.alpha[k], self.norm2[k]
                 jv = half / n2 - const[r] + 0.5 * t
                 phi[mask] = a * jv + (1.0 - a) * t
-                grad[mask] = t * (a * (dhalf / n2 + 0.5) + (1.0 - a))
-        return phi, grad
+                g = t * (a * (dhalf / n2 + 0.5) + (1.0 - a))
+                grad[mask] = g
+                if curvature:
+                    curv[mask] = g + t * t * a * ddhalf / n2
+        return (phi, grad, curv) if curvature else (phi, grad)
 
-    def _plain(self, t, r):
-        """½∫|ẋ|² dt and its τ-derivative of one-segment bridges r at durations t."""
+    def _plain(self, t, r, curvature):
+        """½∫|ẋ|² dt and its first and second τ-derivatives (None unless ``curvature``)
+        of one-segment bridges r at durations t."""
         C = self.plain[r]
         inv = 1.0 / t
         half = C[:, 0] * inv + C[:, 1] + t * (C[:, 2] + t * (C[:, 3] + t * C[:, 4]))
         dhalf = -C[:, 0] * inv * inv + C[:, 2] + t * (2.0 * C[:, 3] + 3.0 * t * C[:, 4])
-        return half, dhalf
+        ddhalf = 2.0 * C[:, 0] * inv * inv * inv + 2.0 * C[:, 3] + 6.0 * t * C[:, 4] \
+            if curvature else None
+        return half, dhalf, ddhalf
 
-    def _lift(self, t, r):
+    def _lift(self, t, r, curvature):
         """The same for lifts r (their middle segment): H's Cholesky factor written out
         (H is symmetric positive definite; only its 2×2 diagonal blocks depend on ρ)."""
         h = self.lift_h[r]
@@ -385,22 +394,43 @@ class _Criterion:
             x1 = (y1 - l21 * x2 - l31 * x3) / l11
             return (y0 - l10 * x1 - l20 * x2 - l30 * x3) / l00, x1, x2, x3
 
+        def dH(x):
+            """H′x (H′ block diagonal)."""
+            return (3 * rho2 * E3[0, 0] * x[0] + 2 * rho * E2[0, 1] * x[1],
+                    2 * rho * E2[0, 1] * x[0] + E1[1, 1] * x[1],
+                    3 * rho2 * E3[2, 2] * x[2] + 2 * rho * E2[2, 3] * x[3],
+                    2 * rho * E2[2, 3] * x[2] + E1[3, 3] * x[3])
+
         w = solve(-(g0[0] + rho3 * rho * g4[0]), -(g0[1] + rho3 * g3[1]),
                   -(g0[2] + rho3 * rho * g4[2]), -(g0[3] + rho3 * g3[3]))
-        # H′W + g′ (H′ block diagonal)
-        dw = solve(-(3 * rho2 * E3[0, 0] * w[0] + 2 * rho * E2[0, 1] * w[1]
-                     + 4 * rho3 * g4[0]),
-                   -(2 * rho * E2[0, 1] * w[0] + E1[1, 1] * w[1] + 3 * rho2 * g3[1]),
-                   -(3 * rho2 * E3[2, 2] * w[2] + 2 * rho * E2[2, 3] * w[3]
-                     + 4 * rho3 * g4[2]),
-                   -(2 * rho * E2[2, 3] * w[2] + E1[3, 3] * w[3] + 3 * rho2 * g3[3]))
+        # dW/dρ = −H⁻¹(H′W + g′)
+        hw = dH(w)
+        dw = solve(-(hw[0] + 4 * rho3 * g4[0]), -(hw[1] + 3 * rho2 * g3[1]),
+                   -(hw[2] + 4 * rho3 * g4[2]), -(hw[3] + 3 * rho2 * g3[3]))
         n = t.size
         y = np.stack([*w, self.lift_d[:, r]], axis=-1).reshape(3 * n, 5)  # V1 A1 V2 A2 Δx
         my = y @ _M_LIFT
-        half = 0.5 * np.sum(y * my, axis=1).reshape(3, n).sum(axis=0) / t
+        quad = np.sum(y * my, axis=1).reshape(3, n).sum(axis=0)            # yᵀMy
         dy = np.stack(dw, axis=-1).reshape(3 * n, 4)
-        dhalf = np.sum(dy * my[:, :4], axis=1).reshape(3, n).sum(axis=0) / h / t - half / t
-        return half, dhalf
+        dquad = 2.0 * np.sum(dy * my[:, :4], axis=1).reshape(3, n).sum(axis=0) / h
+        half = 0.5 * quad / t
+        dhalf = 0.5 * dquad / t - half / t
+        if not curvature:
+            return half, dhalf, None
+        # d²W/dρ² = −H⁻¹(H″W + 2H′ dW/dρ + g″)
+        hdw = dH(dw)
+        ddw = solve(-(6 * rho * E3[0, 0] * w[0] + 2 * E2[0, 1] * w[1] + 2 * hdw[0]
+                      + 12 * rho2 * g4[0]),
+                    -(2 * E2[0, 1] * w[0] + 2 * hdw[1] + 6 * rho * g3[1]),
+                    -(6 * rho * E3[2, 2] * w[2] + 2 * E2[2, 3] * w[3] + 2 * hdw[2]
+                      + 12 * rho2 * g4[2]),
+                    -(2 * E2[2, 3] * w[2] + 2 * hdw[3] + 6 * rho * g3[3]))
+        ddy = np.stack(ddw, axis=-1).reshape(3 * n, 4)
+        ddquad = 2.0 * (np.sum(ddy * my[:, :4], axis=1)
+                        + np.sum(dy * (dy @ _M_LIFT[:4, :4]), axis=1)).reshape(3, n).sum(
+            axis=0) / (h * h)
+        ddhalf = 0.5 * ddquad / t - dquad / (t * t) + quad / (t * t * t)
+        return half, dhalf, ddhalf
 
 
 def optimize_pairs(terms: PairTerms, xa, xb, normal, alpha) -> np.ndarray:
@@ -436,26 +466,31 @@ def optimize_pairs(terms: PairTerms, xa, xb, normal, alpha) -> np.ndarray:
         at_hi = (best == GRID - 1) & (gb <= 0)
         active = ~(at_lo | at_hi) & (ga < 0) & (gbr > 0)
         u = np.where(at_lo, grid[r, 0], np.where(at_hi, grid[r, -1], u))
-        side = np.zeros(rows.size, dtype=int)
+        # Newton steps on dΦ/du from the bracket's secant point, the bracket kept; its
+        # middle where a step would leave it (or Φ is not convex there).
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = (ua * gbr - ub * ga) / (gbr - ga)
+        c = np.where(active & ~((c > ua) & (c < ub)), 0.5 * (ua + ub), c)
         for _ in range(ROOT_ITERATIONS):
             idx = np.flatnonzero(active)
             if idx.size == 0:
                 break
-            a_, b_, fa, fb = ua[idx], ub[idx], ga[idx], gbr[idx]
-            c = (a_ * fb - b_ * fa) / (fb - fa)
-            bad = ~((c > a_) & (c < b_))
-            c = np.where(bad, 0.5 * (a_ + b_), c)
-            _, fc = phi_grad(c, idx)
-            neg = fc < 0
-            # Illinois: halve the retained end's value when the same end stays twice.
-            ua[idx] = np.where(neg, c, a_)
-            ga[idx] = np.where(neg, fc, np.where(side[idx] == 1, 0.5 * fa, fa))
-            ub[idx] = np.where(neg, b_, c)
-            gbr[idx] = np.where(neg, np.where(side[idx] == -1, 0.5 * fb, fb), fc)
-            side[idx] = np.where(neg, -1, 1)
-            u[idx] = c
-            done = (ub[idx] - ua[idx] <= 1e-14 * np.maximum(1.0, np.abs(c))) | (fc == 0)
-            active[idx[done]] = False
+            x = c[idx]
+            _, fx, dfx = phi_grad(x, idx, curvature=True)
+            neg = fx < 0
+            ua[idx] = np.where(neg, x, ua[idx])
+            ub[idx] = np.where(neg, ub[idx], x)
+            a_, b_ = ua[idx], ub[idx]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = fx / dfx
+            tol = 1e-14 * np.maximum(1.0, np.abs(x))
+            converged = (fx == 0) | ((dfx > 0) & (np.abs(step) <= tol))
+            nxt = x - step
+            newton = (dfx > 0) & (nxt > a_) & (nxt < b_)
+            nxt = np.where(newton, nxt, 0.5 * (a_ + b_))
+            u[idx] = np.where(converged, np.where(fx == 0, x, x - step), nxt)
+            c[idx] = nxt
+            active[idx[converged | (b_ - a_ <= tol)]] = False
         out[rows] = np.exp(u)
     out[terms.join] = 0.0
     return out

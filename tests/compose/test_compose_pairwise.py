@@ -183,6 +183,12 @@ def test_the_closed_form_search_criterion_is_pair_criterion_and_its_derivative(c
     sub = crit(u[idx], idx)
     np.testing.assert_array_equal(sub[0], phi[idx])
     np.testing.assert_array_equal(sub[1], grad[idx])
+    # d²Φ/du² (the Newton steps'): the derivative of dΦ/du (central differences)
+    _, same, curv = crit(u, np.arange(P), curvature=True)
+    np.testing.assert_array_equal(same, grad)
+    e = 1e-5
+    fd = (crit(u + e, np.arange(P))[1] - crit(u - e, np.arange(P))[1]) / (2 * e)
+    np.testing.assert_allclose(curv, fd, rtol=1e-7, atol=1e-9 * np.max(np.abs(fd)))
 
 
 @pytest.mark.parametrize("contact", [-1, 1])
