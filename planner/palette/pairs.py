@@ -155,7 +155,7 @@ def run_chunk(task) -> ChunkResult:
 def _run_chunk(task) -> ChunkResult:
     import time
 
-    from planner.compose.pairwise import optimize_pairs, pair_criterion, pair_terms, sample_bridges
+    from planner.compose.pairwise import bridge_samples, optimize_pairs, pair_criterion, pair_terms
 
     ctx, a, b = task
     a = np.asarray(a, dtype=int)
@@ -174,14 +174,13 @@ def _run_chunk(task) -> ChunkResult:
                            terms.lift_h, normal, terms.vbar, terms.norm2, alpha)
     jv = np.where(terms.join, 0.0, jv)
     duration = np.where(terms.join, 0.0, tau + np.where(lifted, 2 * terms.lift_h, 0.0))
-    samples = sample_bridges(tau, terms, xa, xb, normal, ctx.step)
-    counts = np.array([s[0].size for s in samples])
+    counts, t_all, p_all, v_all, acc_all = bridge_samples(tau, terms, xa, xb, normal,
+                                                          ctx.step)
     offsets = np.concatenate([[0], np.cumsum(counts)])
-    t_all = np.concatenate([s[0] for s in samples])
     R = np.asarray(ctx.X_BW)[:3, :3]
-    p_all = np.concatenate([s[1] for s in samples]) @ R.T + np.asarray(ctx.X_BW)[:3, 3]
-    v_all = np.concatenate([s[2] for s in samples]) @ R.T
-    acc_all = np.concatenate([s[3] for s in samples]) @ R.T
+    p_all = p_all @ R.T + np.asarray(ctx.X_BW)[:3, 3]
+    v_all = v_all @ R.T
+    acc_all = acc_all @ R.T
     owner = np.repeat(np.arange(P), counts)
     M = t_all.size
     jerk = _jerk(tau, terms, xa, xb, normal)
@@ -224,23 +223,25 @@ def _run_chunk(task) -> ChunkResult:
         from planner.robots.mapping.limits import check_limits
         from planner.robots.mapping.map import joint_torques
 
-        V = np.concatenate([np.zeros((M, 3)), v_all], axis=1)[live]
-        A = np.concatenate([np.zeros((M, 3)), acc_all], axis=1)[live]
+        V = np.zeros((int(live.sum()), 6))      # (the TCP's orientation is fixed)
+        A = np.zeros_like(V)
+        V[:, 3:], A[:, 3:] = v_all[live], acc_all[live]
         _, c_l, qd_l, qdd_l = kin.resolve_rates(q[live], V, A)
         qd[live], qdd[live], cond[live] = qd_l, qdd_l, c_l
         sing = np.zeros(P, dtype=bool)
-        np.logical_or.at(sing, owner[live], ~(c_l <= OMEGA_MAX))
+        sing[owner[live][~(c_l <= OMEGA_MAX)]] = True
         reason[sing & ok] = "singular: the Jacobian's condition number exceeds " \
             f"{OMEGA_MAX:g}"
         ok &= ~sing
         live = ok[owner]
     if live.any():
         lim = ctx.limits
-        tau_j = joint_torques(robot, q[live], qd[live], qdd[live], ctx.payload) \
+        ql, qdl, qddl = q[live], qd[live], qdd[live]
+        tau_j = joint_torques(robot, ql, qdl, qddl, ctx.payload) \
             if lim.torque is not None else None
         # One time axis for the chunk: each pair's samples after the previous pair's.
         t_glob = t_all[live] + (float(t_all.max()) + 1.0) * owner[live]
-        report = check_limits(robot, t_glob, q[live], qd[live], qdd[live], tau_j,
+        report = check_limits(robot, t_glob, ql, qdl, qddl, tau_j,
                               limits=lim, tcp_acceleration=acc_all[live])
         own = owner[live]
         for v in report.violations:
@@ -252,23 +253,25 @@ def _run_chunk(task) -> ChunkResult:
             ok[hit] = False
         starts = np.flatnonzero(np.r_[True, own[1:] != own[:-1]])
         pairs_l = own[starts]
-        for col, (values, bound) in enumerate(((qd[live], lim.velocity),
-                                               (qdd[live], lim.acceleration),
+        # (each pair's extremes over its samples first, then over the joints: the same)
+        for col, (values, bound) in enumerate(((qdl, lim.velocity),
+                                               (qddl, lim.acceleration),
                                                (tau_j, lim.torque))):
             if values is None or bound is None:
                 continue
-            ratio = np.max(np.abs(values) / bound, axis=1)
-            peak[pairs_l, col] = np.maximum.reduceat(ratio, starts)
+            ratio = np.maximum.reduceat(np.abs(values) / bound, starts, axis=0)
+            peak[pairs_l, col] = np.max(ratio, axis=1)
         if lim.tcp_acceleration is not None:
             ratio = np.linalg.norm(acc_all[live], axis=1) / lim.tcp_acceleration
             peak[pairs_l, 3] = np.maximum.reduceat(ratio, starts)
         if lim.lower is not None:
-            ql = q[live]
-            m = np.min(np.minimum(ql - lim.lower, lim.upper - ql), axis=1)
+            m = np.min(np.minimum.reduceat(np.minimum(ql - lim.lower, lim.upper - ql), starts,
+                                           axis=0), axis=1)
             for c in lim.coupled:
                 v = c.value(ql)
-                m = np.minimum(m, np.minimum(v - c.lower, c.upper - v))
-            margin[pairs_l] = np.minimum.reduceat(m, starts)
+                m = np.minimum(m, np.minimum.reduceat(np.minimum(v - c.lower, c.upper - v),
+                                                      starts))
+            margin[pairs_l] = m
         cond_max[pairs_l] = np.maximum.reduceat(cond[live], starts)
         live = ok[owner]
     if live.any():
@@ -299,7 +302,9 @@ def _follow(robot, X, ref, q_prev0, ok, counts, offsets):
     differ from it by π (an odd multiple) in q1, so they are at least π − |Δq1| − 1e-9 away;
     a sample where that does not prove the nearest of the 4 nearest among the 8 (a step
     near π/2 or beyond, none of the 4 usable) is solved on all 8, and a pair that changes
-    shoulder there is solved on all 8 from then on."""
+    shoulder there is solved on all 8 from then on. The samples up to a pair's first step
+    that does not stay on its first sample's branch (or is not so proven, or jumps) are
+    chosen all at once; only from there is a pair walked sample by sample (`_walk`)."""
     from planner.tolerances import JUMP_THRESHOLD
 
     P = counts.size
@@ -314,7 +319,10 @@ def _follow(robot, X, ref, q_prev0, ok, counts, offsets):
         return np.where((sol.status == 0)[..., None], sol.q, np.nan)     # (n, 8, 6)
 
     def nearest(c, prev):
-        dist = np.max(np.abs(c - prev[:, None, :]), axis=2)
+        # max |Δq| over the joints, a joint at a time (the same max, NaN kept)
+        dist = np.abs(c[..., 0] - prev[:, None, 0])
+        for k in range(1, 6):
+            dist = np.maximum(dist, np.abs(c[..., k] - prev[:, None, k]))
         dist = np.where(np.isnan(dist), np.inf, dist)
         best = np.argmin(dist, axis=1)
         n = np.arange(c.shape[0])
@@ -322,25 +330,63 @@ def _follow(robot, X, ref, q_prev0, ok, counts, offsets):
 
     has = counts > 0
     first = offsets[:-1][has]
-    best0, _, _ = nearest(full(first), q_prev0[has])
+    best0, step0, chosen0 = nearest(full(first), q_prev0[has])
     shoulder = np.zeros(P, dtype=int)
     shoulder[has] = best0 // 4
     owner = np.repeat(np.arange(P), counts)
     sol = robot.reachability(X, q_ref=ref, shoulder=shoulder[owner])
     cand = np.where((sol.status == 0)[..., None], sol.q, np.nan)       # (M, 4, 6)
-    prev = q_prev0.copy()
+    # The first sample: the nearest of the 8 (solved above).
     alive = ok.copy()
-    switched = np.zeros(P, dtype=bool)
+    pick = alive[has]
+    q[first[pick]] = chosen0[pick]
+    bad = np.flatnonzero(has)[pick & (step0 > JUMP_THRESHOLD)]
+    alive[bad] = False
+    broken[bad] = True
+    # The later ones, all at once, as if every pair stayed on its first sample's branch:
+    # where each step's nearest of the 4 is that branch, provably the nearest of the 8,
+    # and no jump, that is what the walk sample by sample chooses. From a pair's first
+    # sample where not, the walk goes on sample by sample.
+    branch = np.zeros(P, dtype=int)
+    branch[has] = best0 % 4
+    local = np.arange(M) - offsets[:-1][owner]
+    rest = np.flatnonzero(alive[owner] & (local > 0))
+    start = counts.copy()                 # each pair's first sample not so chosen
+    if rest.size:
+        b = branch[owner[rest]]
+        prev = np.where((local[rest] == 1)[:, None], q[rest - 1], cand[rest - 1, b])
+        best, step, chosen = nearest(cand[rest], prev)
+        good = (best == b) & (np.pi - 1e-9 - np.abs(chosen[:, 0] - prev[:, 0]) > step) & \
+            (step <= JUMP_THRESHOLD)
+        q[rest] = chosen
+        np.minimum.at(start, owner[rest[~good]], local[rest[~good]])
+    redo = alive & (start < counts)
+    if redo.any():
+        rows = np.flatnonzero(redo)
+        for p in rows:       # the choices from there on: the walk's
+            q[offsets[p] + start[p]:offsets[p + 1]] = np.nan
+        _walk(q, cand, full, nearest, redo, start, counts, offsets, shoulder, broken)
+    return q, broken
+
+
+def _walk(q, cand, full, nearest, alive, start, counts, offsets, shoulder, broken):
+    """`_follow`'s walk sample by sample for the pairs ``alive`` from their sample
+    ``start`` (≥ 1) on: at each sample the nearest of the 4 candidates to the previous
+    joints, or of the 8 where that is not proven (see `_follow`); a jump stops a pair."""
+    from planner.tolerances import JUMP_THRESHOLD
+
+    prev = np.zeros((counts.size, 6))
+    rows = np.flatnonzero(alive)
+    prev[rows] = q[offsets[rows] + start[rows] - 1]
+    switched = np.zeros(counts.size, dtype=bool)
     bound = np.pi - 1e-9
-    for j in range(int(counts.max())):
-        rows = np.flatnonzero(alive & (counts > j))
+    for j in range(int(start[rows].min()), int(counts.max())):
+        rows = np.flatnonzero(alive & (counts > j) & (start <= j))
         if rows.size == 0:
             continue
         at = offsets[rows] + j
         _, step, chosen = nearest(cand[at], prev[rows])
         proven = ~switched[rows] & (bound - np.abs(chosen[:, 0] - prev[rows, 0]) > step)
-        if j == 0:
-            proven[:] = False
         redo = np.flatnonzero(~proven)
         if redo.size:
             b8, step[redo], chosen[redo] = nearest(full(at[redo]), prev[rows[redo]])
@@ -350,7 +396,6 @@ def _follow(robot, X, ref, q_prev0, ok, counts, offsets):
         bad = rows[step > JUMP_THRESHOLD]
         alive[bad] = False
         broken[bad] = True
-    return q, broken
 
 
 def _jerk(tau, terms, xa, xb, normal) -> np.ndarray:
