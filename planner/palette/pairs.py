@@ -34,6 +34,8 @@ from planner.errors import PlannerError
 ARRIVAL_TOLERANCE = 1e-6
 
 _CACHE: dict = {}
+#: The clearance bounds of the context in _CACHE (`planner.palette.clearance`).
+_BOUNDS: dict = {}
 #: Pairs farther apart than this are not measured (m); a distance beyond reads as this.
 #: Twice the collision stage's `COLLISION_REACH`: fewer poses need measuring (at 50
 #: letters 3.2 ms of CPU a pair against 3.8 ms at 0.05 m, 5.7 ms at 0.02 m, 3.5 ms at
@@ -480,88 +482,49 @@ class Distances:
 
 def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all, v_all,
                 acc_all):
-    """The smallest clearance per pair (m) and the pairs that collide (index → reason),
-    by the swept check of the module docstring."""
+    """The smallest clearance per pair (a lower bound, m; inf: none within reach) and
+    the pairs that collide (index → reason: the first sample found colliding), by the
+    check of the module docstring."""
     P = a.size
     clearance = np.full(P, math.inf)
     hits: dict[int, str] = {}
-    measure_q = _CACHE[ctx.token][4]
-    dist = measure_q
+    _, kin, _, _, dist = _CACHE[ctx.token]
+    if ctx.token not in _BOUNDS:
+        from planner.palette.clearance import SELF_REACH, CellBounds, SelfGrid
 
-    def measure(idx):
-        """Minima (n, 3) at samples idx; the first and last sample of a transition are
-        the items' own end poses, measured with them."""
-        out = np.full((idx.size, dist.masks.shape[0]), np.inf)
-        first = np.isin(idx, offsets[:-1])
-        lastm = np.isin(idx, offsets[1:] - 1) & ~first
-        p = owner[idx]
-        out[first] = ctx.exit_clear[a[p[first]]]
-        out[lastm] = ctx.entry_clear[b[p[lastm]]]
-        rest = ~first & ~lastm
-        if rest.any():
-            out[rest] = measure_q(q[idx[rest]])
-        return out
-
-    # Bounds of how far the bodies move over each sample interval (to the next sample).
-    dist = _CACHE[ctx.token][4]
-    dt = np.r_[np.diff(t_all), 0.0][:, None]
-
-    def nxt(x):
-        return np.r_[x[1:], x[-1:]]
-
-    joint = np.maximum(np.abs(nxt(q) - q), dt * (np.maximum(np.abs(qd), np.abs(nxt(qd)))
-                       + dt * np.maximum(np.abs(qdd), np.abs(nxt(qdd)))))
-    joint = np.nan_to_num(joint, nan=1e9, posinf=1e9)   # (pairs already refused)
-    sweep = joint @ radius[0].T                                    # (M, G)
-    sp = np.linalg.norm(v_all, axis=1)
-    ac = np.linalg.norm(acc_all, axis=1)
-    tcp = dt[:, 0] * (np.maximum(sp, nxt(sp)) + dt[:, 0] * np.maximum(ac, nxt(ac)))
-    # The last link and the tool keep their orientation: they move as the TCP does; a
-    # pair with one of them moves apart by at most that and the other body's own motion.
-    last = dist.spans[:, 1] == 6
-    sweep[:, last] = np.minimum(sweep[:, last], tcp[:, None] + joint @ radius[1][last].T)
-    cum = np.concatenate([np.zeros((1, sweep.shape[1])), np.cumsum(sweep, axis=0)])
-
-    reach = dist.reach
-
-    def known(i, p):
-        """The clearances at sample i of pair p if known without measuring: its first
-        and last samples are the items' own end poses."""
-        if i == offsets[p]:
-            return ctx.exit_clear[a[p]]
-        if i == offsets[p + 1] - 1:
-            return ctx.entry_clear[b[p]]
-        return None
-
-    for p in np.flatnonzero(ok):
-        i0, i1 = int(offsets[p]), int(offsets[p + 1]) - 1
-        # per measured sample: its smallest clearance and its clearances capped at the
-        # reach (a distance beyond the reach reads inf: it is at least the reach)
-        low, capped = {}, {}
-        for i in (i0, i1):
-            c = known(i, p)
-            low[i], capped[i] = float(c.min()), np.minimum(c, reach)
-        lo = min(low[i0], low[i1])
-        stack = [(i0, i1)] if i1 > i0 else []
-        while stack:
-            u, w = stack.pop()
-            if ((capped[u] + capped[w]) > (cum[w] - cum[u])).all():
-                continue
-            if w - u <= 1:
-                # neighbouring samples too close to the cell to bound what lies between:
-                # both must be clear (the collision stage's sampled criterion)
-                if min(low[u], low[w]) < 0:
-                    hits[p] = f"collision at {t_all[w] - t_all[i0]:.3f} s of the " \
-                        "transition"
-                    break
-                continue
-            m = (u + w) // 2
-            c = dist(q[m:m + 1])[0]
-            low[m], capped[m] = float(c.min()), np.minimum(c, reach)
-            lo = min(lo, low[m])
-            if low[m] < 0:
-                hits[p] = f"collision at {t_all[m] - t_all[i0]:.3f} s of the transition"
-                break
-            stack += [(m, w), (u, m)]
-        clearance[p] = lo
+        _BOUNDS.clear()
+        cell = CellBounds(scene, dist, kin)
+        far = Distances(scene, ctx.contact_allowed, SELF_REACH)
+        _BOUNDS[ctx.token] = (cell, SelfGrid(dist, radius[0], set(cell.groups), far))
+    cell, grid = _BOUNDS[ctx.token]
+    idx = np.flatnonzero(ok[owner])
+    if idx.size == 0:
+        return clearance, hits
+    ql = q[idx]
+    p = owner[idx]
+    # A bound at least the pair's smallest end clearance is not refined (it is not the
+    # pair's smallest; it is still a bound).
+    ends = np.minimum(ctx.exit_clear[a].min(axis=1), ctx.entry_clear[b].min(axis=1))
+    enough = np.maximum(ends[p], 0.0)
+    low = cell(kin.frames(ql), enough)
+    low = np.where(np.isnan(low), grid(ql, enough), low)
+    low = np.where(np.isnan(low), -np.inf, low)     # a group neither bounds: measured
+    # The first and last sample of a transition are the items' own end poses, measured
+    # with them.
+    first = idx == offsets[p]
+    last = (idx == offsets[p + 1] - 1) & ~first
+    low[first] = ctx.exit_clear[a[p[first]]]
+    low[last] = ctx.entry_clear[b[p[last]]]
+    small = low.min(axis=1)
+    need = np.flatnonzero(small < 0)
+    if need.size:
+        low[need] = dist(ql[need])
+        small[need] = low[need].min(axis=1)
+    small = np.where(small >= dist.reach, math.inf, small)
+    starts = np.flatnonzero(np.r_[True, p[1:] != p[:-1]])
+    clearance[p[starts]] = np.minimum.reduceat(small, starts)
+    for i in np.flatnonzero(small < 0):
+        if p[i] not in hits:
+            hits[int(p[i])] = f"collision at {t_all[idx[i]] - t_all[offsets[p[i]]]:.3f} " \
+                "s of the transition"
     return clearance, hits
