@@ -37,6 +37,8 @@ SELF_WIDTH = 0.2
 SELF_LEVELS = 7
 #: The reach of the self grid's measurements (m): far pairs prove large cells.
 SELF_REACH = 1.0
+#: The self grid bounds a transition's samples this many at a time (their joints' box).
+SELF_RUN = 8
 
 
 def _support_points(points, R, p, n):
@@ -221,19 +223,35 @@ class SelfGrid:
         self.radius = radius
         self.cache: dict = {g: {} for g in self.groups}
 
-    def __call__(self, q, enough=None) -> np.ndarray:
-        """(N, G) lower bounds at q (N, 6) for the self groups (NaN elsewhere; -inf
-        where no cell proves the sample: Drake must measure it). A cell is halved until
-        the bound is at least half its measured clearance, the reach or ``enough`` (N,)
-        m, whichever is least (and not negative)."""
+    def __call__(self, q, enough=None, upper=None) -> np.ndarray:
+        """(N, G) lower bounds for the self groups (NaN elsewhere; -inf where no cell
+        proves it: Drake must measure) at q (N, 6), or over the boxes of joints q…upper
+        (N, 6), rad. A cell is halved until the bound is at least half its measured
+        clearance, the reach or ``enough`` (N,) m, whichever is least (and not
+        negative)."""
+        lo, hi = q, (q if upper is None else upper)
+        q = (lo + hi) / 2
+        half = (hi - lo) / 2
         N = q.shape[0]
         enough = np.full(N, np.inf) if enough is None else enough
         out = np.full((N, self.dist.masks.shape[0]), np.nan)
+        if N == 0:
+            return out
+        # First one cell for all the samples: their joints' box, measured at its centre
+        # (the bodies of a group are far apart over most of it).
+        centre = (lo.min(axis=0) + hi.max(axis=0)) / 2
+        whole = np.minimum(self.dist(centre[None])[0], self.reach)
         for g in self.groups:
-            out[:, g] = self._group(g, q, enough)
-        return out
+            J = self.joints[g]
+            b = whole[g] - (np.abs(q[:, J] - centre[J]) + half[:, J]) @ self.radius[g, J]
+            good = (b >= np.minimum(np.minimum(0.5 * whole[g], self.near), enough)) & (b >= 0)
+            out[:, g] = np.where(good, b, np.nan)
+            rest = np.flatnonzero(~good)
+            if rest.size:
+                out[rest, g] = self._group(g, q[rest], half[rest], enough[rest])
+        return np.where(out >= self.near, np.inf, out - ROUNDING)
 
-    def _group(self, g, q, enough):
+    def _group(self, g, q, half, enough):
         J = self.joints[g]
         r = self.radius[g, J]
         N = q.shape[0]
@@ -245,6 +263,9 @@ class SelfGrid:
             if todo.size == 0:
                 break
             w = SELF_WIDTH / 2 ** level
+            todo = todo[half[todo][:, J].max(axis=1) <= w / 2]   # a box wider: given up
+            if todo.size == 0:
+                break
             key = np.floor(q[todo][:, J] / w).astype(np.int64)
             # one integer per cell (mixed radix over this call's ranges) to find the cells
             low = key.min(axis=0)
@@ -272,11 +293,11 @@ class SelfGrid:
                     cache[codes[u]] = v
             centre = (key + 0.5) * w
             d = values[inv]
-            b = d - np.abs(q[todo][:, J] - centre) @ r
+            b = d - (np.abs(q[todo][:, J] - centre) + half[todo][:, J]) @ r
             # good enough: at least half the cell's clearance, or 0 at the finest level
             want = np.minimum(np.minimum(0.5 * d, self.near), enough[todo])
             good = b >= (want if level < SELF_LEVELS - 1 else 0.0)
             good &= b >= 0
             bound[todo[good]] = b[good]
             todo = todo[~good]
-        return np.where(bound >= self.near, np.inf, bound - ROUNDING)
+        return bound

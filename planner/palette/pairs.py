@@ -490,12 +490,18 @@ def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all,
     hits: dict[int, str] = {}
     _, kin, _, _, dist = _CACHE[ctx.token]
     if ctx.token not in _BOUNDS:
-        from planner.palette.clearance import SELF_REACH, CellBounds, SelfGrid
+        from planner.palette.clearance import (
+            SELF_REACH,
+            CellBounds,
+            SelfGrid,
+        )
 
         _BOUNDS.clear()
         cell = CellBounds(scene, dist, kin)
         far = Distances(scene, ctx.contact_allowed, SELF_REACH)
         _BOUNDS[ctx.token] = (cell, SelfGrid(dist, radius[0], set(cell.groups), far))
+    from planner.palette.clearance import SELF_RUN
+
     cell, grid = _BOUNDS[ctx.token]
     idx = np.flatnonzero(ok[owner])
     if idx.size == 0:
@@ -507,7 +513,17 @@ def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all,
     ends = np.minimum(ctx.exit_clear[a].min(axis=1), ctx.entry_clear[b].min(axis=1))
     enough = np.maximum(ends[p], 0.0)
     low = cell(kin.frames(ql), enough)
-    low = np.where(np.isnan(low), grid(ql, enough), low)
+    # the self grid on runs of a transition's samples (their joints' box)
+    at = idx - offsets[p]
+    runs = np.flatnonzero(np.r_[True, (p[1:] != p[:-1]) | (at[1:] % SELF_RUN == 0)])
+    size = np.diff(np.r_[runs, idx.size])
+    own = grid(np.minimum.reduceat(ql, runs), np.minimum.reduceat(enough, runs),
+               np.maximum.reduceat(ql, runs))
+    own = np.repeat(own, size, axis=0)
+    redo = np.flatnonzero((own == -np.inf).any(axis=1))
+    if redo.size:                # runs too wide for a cell: their samples one by one
+        own[redo] = grid(ql[redo], enough[redo])
+    low = np.where(np.isnan(low), own, low)
     low = np.where(np.isnan(low), -np.inf, low)     # a group neither bounds: measured
     # The first and last sample of a transition are the items' own end poses, measured
     # with them.
