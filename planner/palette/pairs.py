@@ -11,14 +11,17 @@ q̇, q̈ exact at the samples (J⁻¹ of the TCP's rates), the torques, the Jaco
 condition (above the mapping's ω_max: singular), the limits
 (`planner.robots.mapping.limits.check_limits` over the chunk's samples) and the cell:
 the collision stage's distances (within `REACH`, the allowed contacts excepted;
-`Distances`) measured by bisection: an interval between two measured poses is
-clear when, for every group of pairs, their clearances (capped at the reach) add up to
-more than how far the group's bodies can have moved apart between them (the joints'
-motion times `sweep_radii`; the last link and the tool, whose orientation is fixed,
-move as the TCP does); an interval that is not is split at its middle sample, down to
-neighbouring samples, which must then both be clear (the collision stage's sampled
-criterion). So the check is never less strict than the build's sampled one, and is
-continuous wherever the clearances allow.
+`Distances`) at every sample, which must all be clear (the collision stage's sampled
+criterion; the items' end poses are measured with the items). Most samples need no
+distance query: `planner.palette.clearance` bounds every group's clearance from below at
+every sample at once (a moving body against a cell box: the box's face normals and the
+body's bounding sphere; the arm's own pairs: Drake's distance at the centre of a cell of
+a grid in the group's joints less how far the joints inside the cell can move the bodies
+apart, `sweep_radii`; a run of samples by its joints' box), and Drake measures only the
+samples where a bound is negative. A pair is refused when a sample's measured clearance
+is negative, as the swept bisection of Drake queries this replaced refused it (its swept
+intervals proved samples clear without measuring them; a negative sample could not lie
+in one): no less strict, and as continuous: not more.
 """
 
 from __future__ import annotations
@@ -62,7 +65,9 @@ class ChunkResult:
         peak: (P, 5) peak |value|/limit of position (the share of the range used is not
             a ratio: NaN), velocity, acceleration, torque, TCP acceleration (NaN where
             unchecked); margin: (P,) smallest distance to a position limit, rad;
-            clearance: (P,) the smallest clearance measured, m (inf: none within reach);
+            clearance: (P,) the smallest clearance at its samples, measured or bounded
+            from below (`planner.palette.clearance`), m: a lower bound of the smallest
+            measured (inf: none within reach);
             condition: (P,) the largest ω_cond.
         seconds: CPU time of the chunk, s (without the worker's one-time setup of the
             robot and the cell).
@@ -480,6 +485,20 @@ class Distances:
         return out
 
 
+def _bounds(ctx):
+    """The clearance bounds (`planner.palette.clearance.CellBounds`, `SelfGrid`) of a
+    context set up by `_setup`, kept per worker process."""
+    if ctx.token not in _BOUNDS:
+        from planner.palette.clearance import SELF_REACH, CellBounds, SelfGrid
+
+        _, kin, scene, radius, dist = _CACHE[ctx.token]
+        _BOUNDS.clear()
+        cell = CellBounds(scene, dist, kin)
+        far = Distances(scene, ctx.contact_allowed, SELF_REACH)
+        _BOUNDS[ctx.token] = (cell, SelfGrid(dist, radius[0], set(cell.groups), far))
+    return _BOUNDS[ctx.token]
+
+
 def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all, v_all,
                 acc_all):
     """The smallest clearance per pair (a lower bound, m; inf: none within reach) and
@@ -489,20 +508,9 @@ def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all,
     clearance = np.full(P, math.inf)
     hits: dict[int, str] = {}
     _, kin, _, _, dist = _CACHE[ctx.token]
-    if ctx.token not in _BOUNDS:
-        from planner.palette.clearance import (
-            SELF_REACH,
-            CellBounds,
-            SelfGrid,
-        )
-
-        _BOUNDS.clear()
-        cell = CellBounds(scene, dist, kin)
-        far = Distances(scene, ctx.contact_allowed, SELF_REACH)
-        _BOUNDS[ctx.token] = (cell, SelfGrid(dist, radius[0], set(cell.groups), far))
     from planner.palette.clearance import SELF_RUN
 
-    cell, grid = _BOUNDS[ctx.token]
+    cell, grid = _bounds(ctx)
     idx = np.flatnonzero(ok[owner])
     if idx.size == 0:
         return clearance, hits
