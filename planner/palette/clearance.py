@@ -41,13 +41,9 @@ SELF_REACH = 1.0
 SELF_RUN = 8
 
 
-def _support_points(points, R, p, n):
-    """min and max over the points (V, 3) (in a frame at R (N, 3, 3), p (N, 3)) of
-    n·x, n (N, 3) in B: (N,), (N,)."""
-    d = np.einsum("nij,ni->nj", R, n)          # n in the geometry's frame
-    proj = d @ points.T if d.shape[0] else np.zeros((0, points.shape[0]))
-    base = np.einsum("ni,ni->n", n, p)
-    return base + proj.min(axis=1), base + proj.max(axis=1)
+def _max3(x):
+    """The largest of the three rows of x (3, N), (N,) (faster than max over axis 0)."""
+    return np.maximum(np.maximum(x[0], x[1]), x[2])
 
 
 class CellBounds:
@@ -142,11 +138,13 @@ class CellBounds:
         if kind == "points":
             centre = (data.min(axis=0) + data.max(axis=0)) / 2
             rho = float(np.max(np.linalg.norm(data - centre, axis=1)))
+            half = (data.max(axis=0) - data.min(axis=0)) / 2   # its box in G
         else:
             centre, rho = np.zeros(3), size + (data[0] if kind == "cylinder" else data)
+            half = None
         X_jC = X[0].copy()
         X_jC[:3, 3] = X[0][:3, :3] @ centre + X[0][:3, 3]
-        return j, kind, data, X[0], X_jC[:3, 3], rho
+        return j, kind, (data, half), X[0], X_jC[:3, 3], rho
 
     def __call__(self, frames, enough=None) -> np.ndarray:
         """(N, G) lower bounds at the DH frames (N, 7, 4, 4) of N samples, m (inf: none
@@ -177,14 +175,16 @@ class CellBounds:
         """Lower bound (N,) of the signed distance of a moving geometry and a box: its
         bounding sphere's (exact: the centre's distance to the box less the radius); where
         that is less than ``enough``, the better of it and the best of the box's six face
-        normals (inf beyond the reach)."""
+        normals, for a mesh first with its bounding box in its own frame and, where still
+        less than ``enough``, with its points (inf beyond the reach)."""
         kind, data, F, X_jG, centre, rho = moving
         R_C, c, h = box
         local = (centre - c) @ R_C                         # the sphere's centre in C
-        over = np.abs(local) - h
-        outside = np.linalg.norm(np.maximum(over, 0.0), axis=1)
-        point = np.where(over.max(axis=1) > 0, outside, over.max(axis=1))
-        out = point - rho
+        over = (np.abs(local) - h).T                        # (3, N)
+        most = _max3(over)
+        pos = np.maximum(over, 0.0)
+        outside = np.sqrt(pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2])
+        out = np.where(most > 0, outside, most) - rho
         near = np.flatnonzero(out < enough)
         if near.size == 0:
             return np.full(out.shape, np.inf)
@@ -192,7 +192,16 @@ class CellBounds:
         R, p = X[:, :3, :3], X[:, :3, 3]
         A = np.matmul(R.transpose(0, 2, 1), R_C)           # box axes in G (N, 3, 3)
         base = (p - c) @ R_C                                # G's origin in C (N, 3)
+        data, half = data
         if kind == "points":
+            # first the points' box in G (it holds them), in closed form
+            ext = np.abs(A).transpose(2, 0, 1) @ half          # (3, N)
+            faces = _max3(np.abs(local[near]).T - h[:, None] - ext)
+            out[near] = np.maximum(out[near], faces)
+            refine = faces < enough[near]
+            if not refine.any():
+                return np.where(out < reach, out, np.inf)
+            near, A, base = near[refine], A[refine], base[refine]
             n = near.size
             proj = (data @ A.transpose(1, 0, 2).reshape(3, 3 * n)).reshape(-1, n, 3)
             lo, hi = proj.min(axis=0), proj.max(axis=0)     # (N, 3): over the points
@@ -204,7 +213,7 @@ class CellBounds:
             else:
                 ext = np.full((near.size, 3), float(data))
             lo, hi = -ext, ext
-        faces = np.maximum((base + lo) - h, -h - (base + hi)).max(axis=1)
+        faces = _max3(np.maximum((base + lo) - h, -h - (base + hi)).T)
         out[near] = np.maximum(out[near], faces)
         return np.where(out < reach, out, np.inf)
 
