@@ -108,6 +108,7 @@ class CellBounds:
             row = dist(np.zeros((1, 6)))[0]
             self.constant = {k: float(row[k]) for k in whole}
         self.G = G
+        self.dh = kin.dh
         self.reach = dist.reach
 
     @staticmethod
@@ -146,25 +147,25 @@ class CellBounds:
         X_jC[:3, 3] = X[0][:3, :3] @ centre + X[0][:3, 3]
         return j, kind, (data, half), X[0], X_jC[:3, 3], rho
 
-    def __call__(self, frames, enough=None) -> np.ndarray:
-        """(N, G) lower bounds at the DH frames (N, 7, 4, 4) of N samples, m (inf: none
-        within `Distances.reach`): NaN for the groups not covered, the constant groups'
-        values. A bounding sphere's bound at least ``enough`` (N,) m (default: the reach)
-        is not refined."""
-        N = frames.shape[0]
+    def __call__(self, q, enough=None) -> np.ndarray:
+        """(N, G) lower bounds at the joints q (N, 6) of N samples, m (inf: none within
+        `Distances.reach`): NaN for the groups not covered, the constant groups' values.
+        A bounding sphere's bound at least ``enough`` (N,) m (default: the reach) is not
+        refined."""
+        N = q.shape[0]
         enough = np.full(N, self.reach) if enough is None else np.minimum(enough, self.reach)
         out = np.full((N, self.G), np.nan)
         for k, v in self.constant.items():
             out[:, k] = v
+        R, p = dh_chain(self.dh, q)
         poses = {}
         for k in self.groups:
             best = np.full(N, np.inf)
             for ga, gb in self.pairs[k]:
                 if ga not in poses:
                     j, kind, data, X_jG, c_j, rho = self.moving[ga]
-                    F = frames[:, j]
-                    centre = F[:, :3, :3] @ c_j + F[:, :3, 3]
-                    poses[ga] = (kind, data, F, X_jG, centre, rho)
+                    centre = np.einsum("abn,b->an", R[j], c_j) + p[j]
+                    poses[ga] = (kind, data, R[j], p[j], X_jG, centre, rho)
                 best = np.minimum(best, self._pair(poses[ga], self.boxes[gb], self.reach,
                                                    enough))
             out[:, k] = np.where(best >= self.reach, np.inf, best - ROUNDING)
@@ -176,11 +177,13 @@ class CellBounds:
         bounding sphere's (exact: the centre's distance to the box less the radius); where
         that is less than ``enough``, the better of it and the best of the box's six face
         normals, for a mesh first with its bounding box in its own frame and, where still
-        less than ``enough``, with its points (inf beyond the reach)."""
-        kind, data, F, X_jG, centre, rho = moving
+        less than ``enough``, with its points (inf beyond the reach). Arrays with the
+        samples last."""
+        kind, data, R_j, p_j, X_jG, centre, rho = moving
         R_C, c, h = box
-        local = (centre - c) @ R_C                         # the sphere's centre in C
-        over = (np.abs(local) - h).T                        # (3, N)
+        h = h[:, None]
+        local = R_C.T @ (centre - c[:, None])              # the sphere's centre in C (3, N)
+        over = np.abs(local) - h
         most = _max3(over)
         pos = np.maximum(over, 0.0)
         outside = np.sqrt(pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2])
@@ -188,34 +191,60 @@ class CellBounds:
         near = np.flatnonzero(out < enough)
         if near.size == 0:
             return np.full(out.shape, np.inf)
-        X = F[near] @ X_jG
-        R, p = X[:, :3, :3], X[:, :3, 3]
-        A = np.matmul(R.transpose(0, 2, 1), R_C)           # box axes in G (N, 3, 3)
-        base = (p - c) @ R_C                                # G's origin in C (N, 3)
+        n = near.size
+        # the box's axes in G: A[i, k] = g_i · c_k = (R_jGᵀ R_jᵀ R_C)[i, k]
+        Rj = R_j[:, :, near]                                # (3, 3, n)
+        M = np.matmul(R_C.T[None], Rj.transpose(1, 0, 2))  # R_jᵀ R_C (3, 3, n)
+        A = (X_jG[:3, :3].T @ M.reshape(3, 3 * n)).reshape(3, 3, n)
+        p_G = np.einsum("abn,b->an", Rj, X_jG[:3, 3]) + p_j[:, near]
+        base = R_C.T @ (p_G - c[:, None])                   # G's origin in C (3, n)
         data, half = data
         if kind == "points":
             # first the points' box in G (it holds them), in closed form
-            ext = np.abs(A).transpose(2, 0, 1) @ half          # (3, N)
-            faces = _max3(np.abs(local[near]).T - h[:, None] - ext)
+            ext = (half @ np.abs(A).reshape(3, 3 * n)).reshape(3, n)
+            faces = _max3(np.abs(local[:, near]) - h - ext)
             out[near] = np.maximum(out[near], faces)
             refine = faces < enough[near]
             if not refine.any():
                 return np.where(out < reach, out, np.inf)
-            near, A, base = near[refine], A[refine], base[refine]
+            near, A, base = near[refine], A[:, :, refine], base[:, refine]
             n = near.size
-            proj = (data @ A.transpose(1, 0, 2).reshape(3, 3 * n)).reshape(-1, n, 3)
-            lo, hi = proj.min(axis=0), proj.max(axis=0)     # (N, 3): over the points
+            proj = data @ A.reshape(3, 3 * n)               # (V, 3 n)
+            lo = proj.min(axis=0).reshape(3, n)
+            hi = proj.max(axis=0).reshape(3, n)
         else:
             if kind == "cylinder":
-                r, half = data
-                u = np.abs(A[:, 2, :])                       # |axis · box axis|
-                ext = half * u + r * np.sqrt(np.clip(1.0 - u * u, 0.0, 1.0))
+                r, length = data
+                u = np.abs(A[2])                             # |axis · box axis| (3, n)
+                ext = length * u + r * np.sqrt(np.clip(1.0 - u * u, 0.0, 1.0))
             else:
-                ext = np.full((near.size, 3), float(data))
+                ext = np.full((3, n), float(data))
             lo, hi = -ext, ext
-        faces = _max3(np.maximum((base + lo) - h, -h - (base + hi)).T)
+        faces = _max3(np.maximum((base + lo) - h, -h - (base + hi)))
         out[near] = np.maximum(out[near], faces)
         return np.where(out < reach, out, np.inf)
+
+
+def dh_chain(dh, q) -> tuple[np.ndarray, np.ndarray]:
+    """Rotations (7, 3, 3, N) and origins (7, 3, N) of the DH frames 0…6 in B at the
+    joints q (N, 6), rad (standard DH, `planner.robots.kinematics.dh`; samples last)."""
+    theta = np.ascontiguousarray(q.T) + np.asarray(dh.theta_offset)[:, None]
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(dh.alpha), np.sin(dh.alpha)
+    N = q.shape[0]
+    R = np.empty((7, 3, 3, N))
+    p = np.empty((7, 3, N))
+    R[0] = np.eye(3)[:, :, None]
+    p[0] = 0.0
+    for i in range(6):
+        x, y, z = R[i, :, 0], R[i, :, 1], R[i, :, 2]
+        u = x * ct[i] + y * st[i]             # the new x axis
+        w = y * ct[i] - x * st[i]
+        R[i + 1, :, 0] = u
+        R[i + 1, :, 1] = w * ca[i] + z * sa[i]
+        R[i + 1, :, 2] = z * ca[i] - w * sa[i]
+        p[i + 1] = p[i] + dh.a[i] * u + dh.d[i] * z
+    return R, p
 
 
 class SelfGrid:

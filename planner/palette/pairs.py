@@ -520,7 +520,7 @@ def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all,
     # pair's smallest; it is still a bound).
     ends = np.minimum(ctx.exit_clear[a].min(axis=1), ctx.entry_clear[b].min(axis=1))
     enough = np.maximum(ends[p], 0.0)
-    low = cell(kin.frames(ql), enough)
+    low = cell(ql, enough)
     # the self grid on runs of a transition's samples (their joints' box)
     at = idx - offsets[p]
     runs = np.flatnonzero(np.r_[True, (p[1:] != p[:-1]) | (at[1:] % SELF_RUN == 0)])

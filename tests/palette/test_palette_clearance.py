@@ -41,7 +41,7 @@ def _below(bound, truth, reach):
 def test_the_cell_bounds_never_exceed_drakes_distances(palette):
     ctx, kin, scene, dist, cell, grid, far = palette
     q = _configurations(ctx)
-    bound = cell(kin.frames(q))
+    bound = cell(q)
     truth = far(q)
     assert len(cell.groups) >= 5 and ("tcp", 0, 6) in [dist.groups[k] for k in cell.groups]
     for k in cell.groups:
@@ -56,7 +56,7 @@ def test_the_cell_bounds_equal_drakes_where_the_closest_feature_is_a_face(palett
     ctx, kin, scene, dist, cell, grid, far = palette
     q = np.concatenate([ctx.q_exit, ctx.q_entry])
     tcp = [k for k in cell.groups if dist.groups[k][0] == "tcp"][0]
-    bound = cell(kin.frames(q))[:, tcp]
+    bound = cell(q)[:, tcp]
     truth = far(q)[:, tcp]
     assert np.all(truth < 0.005)
     assert np.allclose(bound, truth, atol=1e-8)
