@@ -260,6 +260,33 @@ class SelfGrid:
         self.joints = {g: np.flatnonzero(dist.masks[g]) for g in self.groups}
         self.radius = radius
         self.cache: dict = {g: {} for g in self.groups}
+        self._queries: dict = {}
+
+    def _measure(self, g, q) -> np.ndarray:
+        """Group g's distances (N,) at q (N, 6) (inf beyond the reach), from a context
+        of the scene that queries only its pairs (the others filtered out)."""
+        far = self.dist
+        if g not in self._queries:
+            from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+            scene = far.scene
+            root = scene.diagram.CreateDefaultContext()
+            plant_ctx = scene.plant.GetMyContextFromRoot(root)
+            sg_ctx = scene.scene_graph.GetMyContextFromRoot(root)
+            declaration = CollisionFilterDeclaration()
+            for (a, b), k in far.kind.items():
+                if k != g:
+                    declaration.ExcludeBetween(GeometrySet(a), GeometrySet(b))
+            scene.scene_graph.collision_filter_manager(sg_ctx).Apply(declaration)
+            self._queries[g] = (plant_ctx, sg_ctx)
+        plant_ctx, sg_ctx = self._queries[g]
+        plant, port = far.scene.plant, far.port
+        out = np.full(q.shape[0], np.inf)
+        for i, positions in enumerate(far.scene.plant_positions(q)):
+            plant.SetPositions(plant_ctx, positions)
+            for r in port.Eval(sg_ctx).ComputeSignedDistancePairwiseClosestPoints(far.reach):
+                out[i] = min(out[i], r.distance)
+        return out
 
     def __call__(self, q, enough=None, upper=None) -> np.ndarray:
         """(N, G) lower bounds for the self groups (NaN elsewhere; -inf where no cell
@@ -325,7 +352,7 @@ class SelfGrid:
                 new = np.array(new)
                 configs = q[todo[first[new]]].copy()
                 configs[:, J] = (key[first[new]] + 0.5) * w
-                measured = np.minimum(self.dist(configs)[:, g], reach)
+                measured = np.minimum(self._measure(g, configs), reach)
                 values[new] = measured
                 for u, v in zip(new.tolist(), measured.tolist(), strict=True):
                     cache[codes[u]] = v
