@@ -8,9 +8,10 @@ depth): any one direction n gives a lower bound, the exact distance when n is th
 direction of the closest features. `CellBounds` bounds every pair of a moving body's
 collision geometry (a convex mesh, whose hull Drake uses; a cylinder; a sphere; a box) and
 a cell box by the best of the box's six face normals (exact where the closest feature of
-the box is a face: a body above the table), at every sample, from the DH frames
-(`planner.robots.kinematics.fk.Kinematics.frames`) and each geometry's fixed pose in its
-DH frame. A pair of two fixed bodies (the base and the cell) is constant: measured once.
+the box is a face: a body above the table), after the cheaper bounds of the geometry's
+bounding sphere and (a mesh) its bounding box where those are already large enough, at
+every sample, from the DH frames (`dh_chain`) and each geometry's fixed pose in its DH
+frame. A pair of two fixed bodies (the base and the cell) is constant: measured once.
 
 `SelfGrid` bounds a group of the arm's own pairs (bodies at chain positions lo < hi),
 whose distance depends only on joints lo+1…hi: measured (Drake) once at the centre c of a
@@ -76,7 +77,7 @@ class CellBounds:
             world.append(lambda g, poses=poses: poses[g.get_value()])
         frames = [kin.frames(q)[0] for q in qs]
         G = dist.masks.shape[0]
-        self.moving: dict = {}   # geometry id value → (chain j, kind, data, X_jG)
+        self.moving: dict = {}   # geometry id value → `_moving`'s tuple
         self.boxes: dict = {}    # cell geometry id value → (R_BC, p_BC, half sizes)
         pairs: dict[int, list] = {}
         uncovered = set()
@@ -113,11 +114,14 @@ class CellBounds:
 
     @staticmethod
     def _moving(gid, shape, j, frames, world, kinds):
-        """(j, kind, data, X_jG) of a moving geometry, or None (not bounded)."""
+        """(j, kind, (data, half), X_jG, c_j, rho) of a moving geometry, or None (not
+        bounded): its DH frame j, its shape (points (V, 3) in G and their box's half
+        sizes; cylinder (radius, half length); sphere radius), its pose in frame j, its
+        bounding sphere's centre in frame j and radius, m."""
         Box, Convex, Cylinder, Sphere = kinds
         X = [np.linalg.inv(F[j]) @ w(gid) for F, w in zip(frames, world, strict=True)]
         if isinstance(shape, Convex):
-            hull = shape.GetConvexHull()
+            hull = shape.GetConvexHull()      # (of the mesh scaled, in G)
             data = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
             size = float(np.max(np.linalg.norm(data, axis=1)))
             kind = "points"
@@ -141,7 +145,7 @@ class CellBounds:
             rho = float(np.max(np.linalg.norm(data - centre, axis=1)))
             half = (data.max(axis=0) - data.min(axis=0)) / 2   # its box in G
         else:
-            centre, rho = np.zeros(3), size + (data[0] if kind == "cylinder" else data)
+            centre, rho = np.zeros(3), (size if kind == "cylinder" else data)
             half = None
         X_jC = X[0].copy()
         X_jC[:3, 3] = X[0][:3, :3] @ centre + X[0][:3, 3]
