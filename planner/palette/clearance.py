@@ -33,9 +33,11 @@ POSE_TOLERANCE = 1e-9
 #: Subtracted from every bound (m): what the closed forms and Drake may differ by in
 #: rounding (the DH frames against the plant's poses).
 ROUNDING = 1e-9
-#: The self grid's coarsest cell width (rad) and its number of halvings.
-SELF_WIDTH = 0.2
-SELF_LEVELS = 7
+#: The self grid's coarsest cell width (rad) and its number of levels (halvings). The
+#: cells are fixed (multiples of the width) and measured at their centres alone: a
+#: sample's bound does not depend on the chunk or on the cells measured before.
+SELF_WIDTH = 0.8
+SELF_LEVELS = 9
 #: The reach of the self grid's measurements (m): far pairs prove large cells.
 SELF_REACH = 1.0
 #: The self grid bounds a transition's samples this many at a time (their joints' box).
@@ -306,18 +308,8 @@ class SelfGrid:
         out = np.full((N, self.dist.masks.shape[0]), np.nan)
         if N == 0:
             return out
-        # First one cell for all the samples: their joints' box, measured at its centre
-        # (the bodies of a group are far apart over most of it).
-        centre = (lo.min(axis=0) + hi.max(axis=0)) / 2
-        whole = np.minimum(self.dist(centre[None])[0], self.reach)
         for g in self.groups:
-            J = self.joints[g]
-            b = whole[g] - (np.abs(q[:, J] - centre[J]) + half[:, J]) @ self.radius[g, J]
-            good = (b >= np.minimum(np.minimum(0.5 * whole[g], self.near), enough)) & (b >= 0)
-            out[:, g] = np.where(good, b, np.nan)
-            rest = np.flatnonzero(~good)
-            if rest.size:
-                out[rest, g] = self._group(g, q[rest], half[rest], enough[rest])
+            out[:, g] = self._group(g, q, half, enough)
         return np.where(out >= self.near, np.inf, out - ROUNDING)
 
     def _group(self, g, q, half, enough):
@@ -354,7 +346,7 @@ class SelfGrid:
                     values[u] = v
             if new:
                 new = np.array(new)
-                configs = q[todo[first[new]]].copy()
+                configs = np.zeros((new.size, 6))      # (the other joints: any)
                 configs[:, J] = (key[first[new]] + 0.5) * w
                 measured = np.minimum(self._measure(g, configs), reach)
                 values[new] = measured

@@ -528,9 +528,11 @@ def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all,
     own = grid(np.minimum.reduceat(ql, runs), np.minimum.reduceat(enough, runs),
                np.maximum.reduceat(ql, runs))
     own = np.repeat(own, size, axis=0)
-    redo = np.flatnonzero((own == -np.inf).any(axis=1))
-    if redo.size:                # runs too wide for a cell: their samples one by one
-        own[redo] = grid(ql[redo], enough[redo])
+    redo = own == -np.inf        # runs too wide for a cell: their samples one by one
+    rows = np.flatnonzero(redo.any(axis=1))
+    if rows.size:
+        one = grid(ql[rows], enough[rows])
+        own[rows] = np.where(redo[rows], one, own[rows])
     low = np.where(np.isnan(low), own, low)
     low = np.where(np.isnan(low), -np.inf, low)     # a group neither bounds: measured
     # The first and last sample of a transition are the items' own end poses, measured

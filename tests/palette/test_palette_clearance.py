@@ -117,3 +117,29 @@ def test_a_transition_whose_samples_reach_into_a_bar_is_refused(tmp_path, height
     if height > 0.04:
         assert r.reason[0].startswith("collision at ")
     assert np.all(r.clearance[r.feasible] <= np.array(smallest)[r.feasible] + 1e-12)
+
+
+def test_the_results_do_not_depend_on_the_chunk_or_the_cells_measured_before(tmp_path):
+    """The grid's cells are fixed and measured at their centres alone; the one cell over
+    a chunk only proves bounds a pair's smallest clearance does not depend on. Without
+    the table the items' ends are clearest from the wrist's own pairs (6 mm): the grid's
+    bounds are the pairs' smallest."""
+    from planner.palette import pairs
+
+    text = palette_text().replace(
+        "  boxes:\n    - {name: table, size: [0.8, 0.6, 0.02], translation: [0.1485, 0.105, "
+        "-0.011]}\n", "").replace("[[tool, sheet], [sheet, table]]", "[[tool, sheet]]")
+    assert "table" not in text
+    path = tmp_path / "palette.yaml"
+    path.write_text(text, encoding="utf-8")
+    _, _, ctx, _ = prepare(load_show(path))
+    K = ctx.q_exit.shape[0]
+    a, b = np.repeat(np.arange(K), K), np.tile(np.arange(K), K)
+    whole = run_chunk((ctx, a, b))
+    pairs._BOUNDS.clear()
+    for p in reversed(range(a.size)):
+        one = run_chunk((ctx, a[p:p + 1], b[p:p + 1]))
+        assert one.feasible[0] == whole.feasible[p] and one.reason[0] == whole.reason[p]
+        assert one.clearance[0] == pytest.approx(whole.clearance[p], rel=0, abs=1e-12)
+    ends = np.minimum(ctx.exit_clear[a].min(axis=1), ctx.entry_clear[b].min(axis=1))
+    assert np.any(whole.clearance[whole.feasible] < ends[whole.feasible])
