@@ -196,7 +196,7 @@ class CellBounds:
         out = np.where(most > 0, outside, most) - rho
         near = np.flatnonzero(out < enough)
         if near.size == 0:
-            return np.full(out.shape, np.inf)
+            return np.where(out < reach, out, np.inf)
         n = near.size
         # the box's axes in G: A[i, k] = g_i · c_k = (R_jGᵀ R_jᵀ R_C)[i, k]
         Rj = R_j[:, :, near]                                # (3, 3, n)

@@ -48,6 +48,12 @@ def test_the_cell_bounds_never_exceed_drakes_distances(palette):
         _below(bound[:, k], truth[:, k], dist.reach)
     for k, value in cell.constant.items():
         assert np.allclose(truth[:, k], value, atol=1e-12)
+    # bounds not refined past ``enough`` are still bounds, alone or among others
+    for enough in (0.0, 0.00093):
+        for rows in (slice(0, 8), *[slice(i, i + 1) for i in range(8)]):
+            bound = cell(q[rows], np.full(q[rows].shape[0], enough))
+            for k in cell.groups:
+                _below(bound[:, k], truth[rows, k], dist.reach)
 
 
 def test_the_cell_bounds_equal_drakes_where_the_closest_feature_is_a_face(palette):
