@@ -11,14 +11,17 @@ q̇, q̈ exact at the samples (J⁻¹ of the TCP's rates), the torques, the Jaco
 condition (above the mapping's ω_max: singular), the limits
 (`planner.robots.mapping.limits.check_limits` over the chunk's samples) and the cell:
 the collision stage's distances (within `REACH`, the allowed contacts excepted;
-`Distances`) measured by bisection: an interval between two measured poses is
-clear when, for every group of pairs, their clearances (capped at the reach) add up to
-more than how far the group's bodies can have moved apart between them (the joints'
-motion times `sweep_radii`; the last link and the tool, whose orientation is fixed,
-move as the TCP does); an interval that is not is split at its middle sample, down to
-neighbouring samples, which must then both be clear (the collision stage's sampled
-criterion). So the check is never less strict than the build's sampled one, and is
-continuous wherever the clearances allow.
+`Distances`) at every sample, which must all be clear (the collision stage's sampled
+criterion; the items' end poses are measured with the items). Most samples need no
+distance query: `planner.palette.clearance` bounds every group's clearance from below at
+every sample at once (a moving body against a cell box: the box's face normals and the
+body's bounding sphere; the arm's own pairs: Drake's distance at the centre of a cell of
+a grid in the group's joints less how far the joints inside the cell can move the bodies
+apart, `sweep_radii`; a run of samples by its joints' box), and Drake measures only the
+samples where a bound is negative. A pair is refused when a sample's measured clearance
+is negative, as the swept bisection of Drake queries this replaced refused it (its swept
+intervals proved samples clear without measuring them; a negative sample could not lie
+in one): no less strict, and as continuous: not more.
 """
 
 from __future__ import annotations
@@ -34,6 +37,8 @@ from planner.errors import PlannerError
 ARRIVAL_TOLERANCE = 1e-6
 
 _CACHE: dict = {}
+#: The clearance bounds of the context in _CACHE (`planner.palette.clearance`).
+_BOUNDS: dict = {}
 #: Pairs farther apart than this are not measured (m); a distance beyond reads as this.
 #: Twice the collision stage's `COLLISION_REACH`: fewer poses need measuring (at 50
 #: letters 3.2 ms of CPU a pair against 3.8 ms at 0.05 m, 5.7 ms at 0.02 m, 3.5 ms at
@@ -60,7 +65,9 @@ class ChunkResult:
         peak: (P, 5) peak |value|/limit of position (the share of the range used is not
             a ratio: NaN), velocity, acceleration, torque, TCP acceleration (NaN where
             unchecked); margin: (P,) smallest distance to a position limit, rad;
-            clearance: (P,) the smallest clearance measured, m (inf: none within reach);
+            clearance: (P,) the smallest clearance at its samples, measured or bounded
+            from below (`planner.palette.clearance`), m: a lower bound of the smallest
+            measured (inf: none within reach);
             condition: (P,) the largest ω_cond.
         seconds: CPU time of the chunk, s (without the worker's one-time setup of the
             robot and the cell).
@@ -523,90 +530,72 @@ class Distances:
         return out
 
 
+def _bounds(ctx):
+    """The clearance bounds (`planner.palette.clearance.CellBounds`, `SelfGrid`) of a
+    context set up by `_setup`, kept per worker process."""
+    if ctx.token not in _BOUNDS:
+        from planner.palette.clearance import SELF_REACH, CellBounds, SelfGrid
+
+        _, kin, scene, radius, dist = _CACHE[ctx.token]
+        _BOUNDS.clear()
+        cell = CellBounds(scene, dist, kin)
+        far = Distances(scene, ctx.contact_allowed, SELF_REACH)
+        _BOUNDS[ctx.token] = (cell, SelfGrid(dist, radius[0], set(cell.groups), far))
+    return _BOUNDS[ctx.token]
+
+
 def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all, v_all,
                 acc_all):
-    """The smallest clearance per pair (m) and the pairs that collide (index → reason),
-    by the swept check of the module docstring."""
+    """The smallest clearance per pair (a lower bound, m; inf: none within reach) and
+    the pairs that collide (index → reason: the first sample found colliding), by the
+    check of the module docstring."""
     P = a.size
     clearance = np.full(P, math.inf)
     hits: dict[int, str] = {}
-    measure_q = _CACHE[ctx.token][4]
-    dist = measure_q
+    _, kin, _, _, dist = _CACHE[ctx.token]
+    from planner.palette.clearance import SELF_RUN
 
-    def measure(idx):
-        """Minima (n, 3) at samples idx; the first and last sample of a transition are
-        the items' own end poses, measured with them."""
-        out = np.full((idx.size, dist.masks.shape[0]), np.inf)
-        first = np.isin(idx, offsets[:-1])
-        lastm = np.isin(idx, offsets[1:] - 1) & ~first
-        p = owner[idx]
-        out[first] = ctx.exit_clear[a[p[first]]]
-        out[lastm] = ctx.entry_clear[b[p[lastm]]]
-        rest = ~first & ~lastm
-        if rest.any():
-            out[rest] = measure_q(q[idx[rest]])
-        return out
-
-    # Bounds of how far the bodies move over each sample interval (to the next sample).
-    dist = _CACHE[ctx.token][4]
-    dt = np.r_[np.diff(t_all), 0.0][:, None]
-
-    def nxt(x):
-        return np.r_[x[1:], x[-1:]]
-
-    joint = np.maximum(np.abs(nxt(q) - q), dt * (np.maximum(np.abs(qd), np.abs(nxt(qd)))
-                       + dt * np.maximum(np.abs(qdd), np.abs(nxt(qdd)))))
-    joint = np.nan_to_num(joint, nan=1e9, posinf=1e9)   # (pairs already refused)
-    sweep = joint @ radius[0].T                                    # (M, G)
-    sp = np.linalg.norm(v_all, axis=1)
-    ac = np.linalg.norm(acc_all, axis=1)
-    tcp = dt[:, 0] * (np.maximum(sp, nxt(sp)) + dt[:, 0] * np.maximum(ac, nxt(ac)))
-    # The last link and the tool keep their orientation: they move as the TCP does; a
-    # pair with one of them moves apart by at most that and the other body's own motion.
-    last = dist.spans[:, 1] == 6
-    sweep[:, last] = np.minimum(sweep[:, last], tcp[:, None] + joint @ radius[1][last].T)
-    cum = np.concatenate([np.zeros((1, sweep.shape[1])), np.cumsum(sweep, axis=0)])
-
-    reach = dist.reach
-
-    def known(i, p):
-        """The clearances at sample i of pair p if known without measuring: its first
-        and last samples are the items' own end poses."""
-        if i == offsets[p]:
-            return ctx.exit_clear[a[p]]
-        if i == offsets[p + 1] - 1:
-            return ctx.entry_clear[b[p]]
-        return None
-
-    for p in np.flatnonzero(ok):
-        i0, i1 = int(offsets[p]), int(offsets[p + 1]) - 1
-        # per measured sample: its smallest clearance and its clearances capped at the
-        # reach (a distance beyond the reach reads inf: it is at least the reach)
-        low, capped = {}, {}
-        for i in (i0, i1):
-            c = known(i, p)
-            low[i], capped[i] = float(c.min()), np.minimum(c, reach)
-        lo = min(low[i0], low[i1])
-        stack = [(i0, i1)] if i1 > i0 else []
-        while stack:
-            u, w = stack.pop()
-            if ((capped[u] + capped[w]) > (cum[w] - cum[u])).all():
-                continue
-            if w - u <= 1:
-                # neighbouring samples too close to the cell to bound what lies between:
-                # both must be clear (the collision stage's sampled criterion)
-                if min(low[u], low[w]) < 0:
-                    hits[p] = f"collision at {t_all[w] - t_all[i0]:.3f} s of the " \
-                        "transition"
-                    break
-                continue
-            m = (u + w) // 2
-            c = dist(q[m:m + 1])[0]
-            low[m], capped[m] = float(c.min()), np.minimum(c, reach)
-            lo = min(lo, low[m])
-            if low[m] < 0:
-                hits[p] = f"collision at {t_all[m] - t_all[i0]:.3f} s of the transition"
-                break
-            stack += [(m, w), (u, m)]
-        clearance[p] = lo
+    cell, grid = _bounds(ctx)
+    idx = np.flatnonzero(ok[owner])
+    if idx.size == 0:
+        return clearance, hits
+    ql = q[idx]
+    p = owner[idx]
+    # A bound at least the pair's smallest end clearance is not refined (it is not the
+    # pair's smallest; it is still a bound).
+    ends = np.minimum(ctx.exit_clear[a].min(axis=1), ctx.entry_clear[b].min(axis=1))
+    enough = np.maximum(ends[p], 0.0)
+    low = cell(ql, enough)
+    # the self grid on runs of a transition's samples (their joints' box)
+    at = idx - offsets[p]
+    runs = np.flatnonzero(np.r_[True, (p[1:] != p[:-1]) | (at[1:] % SELF_RUN == 0)])
+    size = np.diff(np.r_[runs, idx.size])
+    own = grid(np.minimum.reduceat(ql, runs), np.minimum.reduceat(enough, runs),
+               np.maximum.reduceat(ql, runs))
+    own = np.repeat(own, size, axis=0)
+    redo = own == -np.inf        # runs too wide for a cell: their samples one by one
+    rows = np.flatnonzero(redo.any(axis=1))
+    if rows.size:
+        one = grid(ql[rows], enough[rows])
+        own[rows] = np.where(redo[rows], one, own[rows])
+    low = np.where(np.isnan(low), own, low)
+    low = np.where(np.isnan(low), -np.inf, low)     # a group neither bounds: measured
+    # The first and last sample of a transition are the items' own end poses, measured
+    # with them.
+    first = idx == offsets[p]
+    last = (idx == offsets[p + 1] - 1) & ~first
+    low[first] = ctx.exit_clear[a[p[first]]]
+    low[last] = ctx.entry_clear[b[p[last]]]
+    small = low.min(axis=1)
+    need = np.flatnonzero(small < 0)
+    if need.size:
+        low[need] = dist(ql[need])
+        small[need] = low[need].min(axis=1)
+    small = np.where(small >= dist.reach, math.inf, small)
+    starts = np.flatnonzero(np.r_[True, p[1:] != p[:-1]])
+    clearance[p[starts]] = np.minimum.reduceat(small, starts)
+    for i in np.flatnonzero(small < 0):
+        if p[i] not in hits:
+            hits[int(p[i])] = f"collision at {t_all[idx[i]] - t_all[offsets[p[i]]]:.3f} " \
+                "s of the transition"
     return clearance, hits
