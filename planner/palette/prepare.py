@@ -160,7 +160,8 @@ def pair_key(key_a: str, key_b: str) -> str:
 def check_palette_show(show) -> None:
     """The show defines a palette (``palette:`` a list) whose items the palette can join
     pair-locally: orientation 'fixed' (keys follow the show's clock; the primitives'
-    own orientations are not supported by palettes yet) and no variability."""
+    own orientations are not supported by palettes yet), no variability, and samples
+    no coarser than the build's collision step."""
     from planner.build.context import at
 
     if not isinstance(show.palette, tuple):
@@ -176,6 +177,15 @@ def check_palette_show(show) -> None:
         raise InputError("a palette's items are composed as they are (pair-local "
                          "transitions): no variability", name="variability",
                          value="given", source=at(show, "variability"))
+    from planner.build.stages.collisions import COLLISION_DT
+
+    if show.outputs.step > COLLISION_DT + 1e-12:
+        # the pairs are checked at their stored samples: coarser than the build's
+        # collision sampling, a graze the build would see could pass between them
+        raise InputError(f"a palette's transitions are checked at their samples, every "
+                         f"outputs.step: it must be at most the build's collision step "
+                         f"({COLLISION_DT} s)", name="outputs.step", value=show.outputs.step,
+                         valid=f"≤ {COLLISION_DT} s", source=at(show, "outputs.step"))
 
 
 def prepare(show, progress=None):

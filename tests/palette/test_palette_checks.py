@@ -79,3 +79,18 @@ def test_the_peaks_and_margins_are_each_pairs_sample_extremes(tmp_path):
             margin = min(margin, np.min(np.minimum(v - c.lower, c.upper - v)))
         assert r.margin[p] == margin
         assert 0 < r.margin[p] and 0 < r.peak[p, 0] < 1
+
+
+def test_a_palette_sampled_coarser_than_the_collision_step_is_refused(tmp_path):
+    """The pairs are checked at their samples: a step above the build's collision step
+    (10 ms) could let a graze the build would see pass between them."""
+    import pytest
+
+    from planner.errors import InputError
+
+    path = tmp_path / "palette.yaml"
+    path.write_text(palette_text().replace("outputs: {step: 0.01}", "outputs: {step: 0.02}"),
+                    encoding="utf-8")
+    with pytest.raises(InputError, match=r"outputs\.step") as err:
+        prepare(load_show(path))
+    assert "0.02" in str(err.value) and "palette.yaml" in str(err.value)
