@@ -145,11 +145,10 @@ def jacobians_near_and_at_singularities(r, n, seed):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_condition_number_equals_svd(name):
-    """ω_cond of resolve_rates (extreme eigenvalues of JᵀJ by tridiagonalization and
-    Laguerre's method) against numpy's SVD of J: to 1e-9 relative up to ω_cond = 1e3 (the
-    damping threshold), to ~eps·ω_cond² beyond (σ_min² resolved to eps·σ_max², as with
-    eigvalsh); +inf only beyond 1e7."""
-    from planner.robots.kinematics.spectrum import gram_condition
+    """ω_cond of resolve_rates (extreme eigenvalues of JᵀJ) against numpy's SVD of J:
+    to 1e-9 relative up to ω_cond = 1e3 (the damping threshold), to ~eps·ω_cond² beyond
+    (σ_min² resolved to eps·σ_max²); +inf only beyond 1e7."""
+    from planner.robots.kinematics.fk import gram_condition
 
     r = robot(name).with_tcp(np.array([[1.0, 0, 0, 0.01], [0, 1, 0, -0.02], [0, 0, 1, 0.15],
                                        [0, 0, 0, 1]]))
@@ -163,34 +162,6 @@ def test_condition_number_equals_svd(name):
     assert rel[exact[finite] <= 1e3].max() < 1e-9
     assert (rel < 1e-9 + 1e-14 * exact[finite] ** 2).all()
     assert (exact > 1e3).sum() > 50 and (exact <= 100).sum() > 1000
-
-
-def test_extreme_eigenvalues_equal_eigvalsh():
-    """λ_min and λ_max of random symmetric positive definite matrices, with close and
-    equal pairs at both ends of the spectrum, and semi-definite ones."""
-    from planner.robots.kinematics.spectrum import extreme_eigenvalues
-
-    rng = np.random.default_rng(11)
-    n, N = 6, 2000
-    Q, _ = np.linalg.qr(rng.normal(size=(N, n, n)))
-    lam = np.sort(rng.uniform(0.01, 5.0, (N, n)), axis=1)
-    lam[:300, 1] = lam[:300, 0] * (1 + np.geomspace(1e-12, 1e-1, 300))   # close pairs
-    lam[300:400, -2] = lam[300:400, -1]                                   # equal pairs
-    lam[400:450, 0] = 0.0                                                 # singular
-    A = Q @ (lam[:, :, None] * np.swapaxes(Q, 1, 2))
-    A = 0.5 * (A + np.swapaxes(A, 1, 2))
-    ref = np.linalg.eigvalsh(A)
-    lo, hi = extreme_eigenvalues(np.moveaxis(A, 0, -1))
-    scale = ref[:, -1]
-    np.testing.assert_allclose(hi, ref[:, -1], rtol=1e-13)
-    definite = lo > 0
-    assert definite[450:].all() and (lo >= 0).all()
-    # λ_min to eps·λ_max; the singular ones (λ_min = 0 up to rounding) 0 or that small.
-    assert np.abs(lo - ref[:, 0]).max() < 1e-14 * scale.max()
-    # A sample's result does not depend on the others in the batch.
-    lo_1, hi_1 = extreme_eigenvalues(np.moveaxis(A[::7], 0, -1))
-    np.testing.assert_array_equal(lo_1, lo[::7])
-    np.testing.assert_array_equal(hi_1, hi[::7])
 
 
 @pytest.mark.parametrize("name", NAMES)

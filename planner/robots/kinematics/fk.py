@@ -35,11 +35,20 @@ from planner.errors import InputError
 from planner.robots import validate
 from planner.robots.kinematics.dh import DHTable
 from planner.robots.kinematics.so3 import cross
-from planner.robots.kinematics.spectrum import gram_condition
 
-#: Samples per vectorized pass (arrays that stay in cache; resolve_rates: 8192 costs 12 %
-#: less than 4096, whose per-call numpy overhead shows in the condition numbers' steps).
+#: Samples per vectorized pass (arrays that stay in cache).
 _CHUNK = 8192
+
+
+def gram_condition(Jc: np.ndarray) -> np.ndarray:
+    """ω_cond = σ_max/σ_min of Jacobians Jc (6, 6, N) (samples last): the square root of
+    the ratio of JᵀJ's extreme eigenvalues (`numpy.linalg.eigvalsh`); +inf where the
+    smallest is not positive."""
+    J = np.moveaxis(Jc, -1, 0)
+    lam = np.linalg.eigvalsh(np.swapaxes(J, 1, 2) @ J)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.sqrt(lam[:, -1] / lam[:, 0])
+    return np.where(lam[:, 0] > 0, c, np.inf)
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,9 +137,9 @@ class Kinematics:
 
         Returns ``(X_BT, condition, qd, qdd)``: (N, 4, 4) m, ω_cond of J (N,), (N, 6) rad/s
         and (N, 6) rad/s². ω_cond is computed from the extreme eigenvalues of JᵀJ (σ_i²,
-        `planner.robots.kinematics.spectrum`): accurate to ~1e-10 relative up to ω_cond ≈ 1e3
-        and to ~1e-4 up to 1e6; beyond ≈ 1e7 it cannot be resolved (σ_min² is below the
-        rounding of σ_max²: +inf where JᵀJ is not numerically positive definite). Where it
+        `gram_condition`): accurate to ~1e-10 relative up to ω_cond ≈ 1e3 and to ~1e-4 up
+        to 1e6; beyond ≈ 1e7 it cannot be resolved (σ_min² is below the rounding of σ_max²:
+        +inf where JᵀJ's smallest eigenvalue is not positive). Where it
         exceeds ``max_condition`` (J numerically singular) q̇ and q̈ are NaN: the caller
         decides. With a spherical wrist (a4 = a5 = d5 = 0: the last three axes meet at the
         wrist centre) J is block triangular at the wrist centre, and J⁻¹ is applied as two
