@@ -10,8 +10,9 @@ collision geometry (a convex mesh, whose hull Drake uses; a cylinder; a sphere; 
 a cell box by the best of the box's six face normals (exact where the closest feature of
 the box is a face: a body above the table), after the cheaper bounds of the geometry's
 bounding sphere and (a mesh) its bounding box where those are already large enough, at
-every sample, from the DH frames (`dh_chain`) and each geometry's fixed pose in its DH
-frame. A pair of two fixed bodies (the base and the cell) is constant: measured once.
+every sample, from the DH frames (`planner.robots.kinematics.fk.dh_frames`) and each
+geometry's fixed pose in its DH frame. A pair of two fixed bodies (the base and the cell)
+is constant: measured once.
 
 `SelfGrid` bounds a group of the arm's own pairs (bodies at chain positions lo < hi),
 whose distance depends only on joints lo+1…hi: measured (Drake) once at the centre c of a
@@ -26,6 +27,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from planner.robots.kinematics.fk import dh_frames
 
 #: A geometry's pose in its DH frame must be the same at two configurations within this
 #: (m, and rad times the geometry's size): else the bounds are not used (Drake measures).
@@ -163,7 +166,7 @@ class CellBounds:
         out = np.full((N, self.G), np.nan)
         for k, v in self.constant.items():
             out[:, k] = v
-        R, p = dh_chain(self.dh, q)
+        R, p = dh_frames(self.dh, q)
         poses = {}
         for k in self.groups:
             best = np.full(N, np.inf)
@@ -229,28 +232,6 @@ class CellBounds:
         faces = _max3(np.maximum((base + lo) - h, -h - (base + hi)))
         out[near] = np.maximum(out[near], faces)
         return np.where(out < reach, out, np.inf)
-
-
-def dh_chain(dh, q) -> tuple[np.ndarray, np.ndarray]:
-    """Rotations (7, 3, 3, N) and origins (7, 3, N) of the DH frames 0…6 in B at the
-    joints q (N, 6), rad (standard DH, `planner.robots.kinematics.dh`; samples last)."""
-    theta = np.ascontiguousarray(q.T) + np.asarray(dh.theta_offset)[:, None]
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(dh.alpha), np.sin(dh.alpha)
-    N = q.shape[0]
-    R = np.empty((7, 3, 3, N))
-    p = np.empty((7, 3, N))
-    R[0] = np.eye(3)[:, :, None]
-    p[0] = 0.0
-    for i in range(6):
-        x, y, z = R[i, :, 0], R[i, :, 1], R[i, :, 2]
-        u = x * ct[i] + y * st[i]             # the new x axis
-        w = y * ct[i] - x * st[i]
-        R[i + 1, :, 0] = u
-        R[i + 1, :, 1] = w * ca[i] + z * sa[i]
-        R[i + 1, :, 2] = z * ca[i] - w * sa[i]
-        p[i + 1] = p[i] + dh.a[i] * u + dh.d[i] * z
-    return R, p
 
 
 class SelfGrid:

@@ -40,6 +40,29 @@ from planner.robots.kinematics.so3 import cross
 _CHUNK = 8192
 
 
+def dh_frames(dh: DHTable, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotations (7, 3, 3, N) and origins (7, 3, N) of the DH frames 0…6 in B at the joints
+    q (N, 6), rad (standard DH; samples on the last axis)."""
+    theta = np.ascontiguousarray(q.T) + np.asarray(dh.theta_offset)[:, None]
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(dh.alpha), np.sin(dh.alpha)
+    N = q.shape[0]
+    R = np.empty((7, 3, 3, N))
+    p = np.empty((7, 3, N))
+    R[0] = np.eye(3)[:, :, None]
+    p[0] = 0.0
+    for i in range(6):
+        x, y, zc = R[i, :, 0], R[i, :, 1], R[i, :, 2]
+        c, s = ct[i], st[i]
+        u = x * c + y * s  # new x axis
+        w = y * c - x * s  # x axis turned by +90° about z, before the twist
+        R[i + 1, :, 0] = u
+        R[i + 1, :, 1] = w * ca[i] + zc * sa[i]
+        R[i + 1, :, 2] = zc * ca[i] - w * sa[i]
+        p[i + 1] = p[i] + dh.a[i] * u + dh.d[i] * zc
+    return R, p
+
+
 def gram_condition(Jc: np.ndarray) -> np.ndarray:
     """ω_cond = σ_max/σ_min of Jacobians Jc (6, 6, N) (samples last): the square root of
     the ratio of JᵀJ's extreme eigenvalues (`numpy.linalg.eigvalsh`); +inf where the
@@ -208,25 +231,7 @@ class Kinematics:
     # Internals (samples on the last axis: contiguous, fast elementwise numpy) -----------
     def _chain(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rotations (7, 3, 3, N) and origins (7, 3, N) of DH frames 0…6 in B."""
-        dh = self.dh
-        theta = np.ascontiguousarray(q.T) + np.asarray(dh.theta_offset)[:, None]
-        ct, st = np.cos(theta), np.sin(theta)
-        ca, sa = np.cos(dh.alpha), np.sin(dh.alpha)
-        N = q.shape[0]
-        R = np.empty((7, 3, 3, N))
-        p = np.empty((7, 3, N))
-        R[0] = np.eye(3)[:, :, None]
-        p[0] = 0.0
-        for i in range(6):
-            x, y, zc = R[i, :, 0], R[i, :, 1], R[i, :, 2]
-            c, s = ct[i], st[i]
-            u = x * c + y * s  # new x axis
-            w = y * c - x * s  # x axis turned by +90° about z, before the twist
-            R[i + 1, :, 0] = u
-            R[i + 1, :, 1] = w * ca[i] + zc * sa[i]
-            R[i + 1, :, 2] = zc * ca[i] - w * sa[i]
-            p[i + 1] = p[i] + dh.a[i] * u + dh.d[i] * zc
-        return R, p
+        return dh_frames(self.dh, q)
 
     def _tcp(self, R6: np.ndarray, p6: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         R_FT, p_FT = self.X_FT[:3, :3], self.X_FT[:3, 3]
