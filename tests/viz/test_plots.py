@@ -137,16 +137,22 @@ def test_plots_module_does_not_import_matplotlib_at_import():
     assert out.stdout.strip() == "False"
 
 
+def _collect_figures(monkeypatch) -> list:
+    """The figures the plots save from now on, in order (each still written)."""
+    figures = []
+    save = plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path: (figures.append(fig),
+                                                           save(fig, path))[1])
+    return figures
+
+
 def test_joints_tick_labels_stay_in_their_column(tmp_path, monkeypatch):
     """Tiny torques (a wrist joint's 2e-4 N·m) are written with an offset/exponent, not as
     long labels such as '−0.000150' that run into the plot on their left."""
     t, q, qd, tau = joint_data()
     tau = tau.copy()
     tau[:, 5] = -2e-4 + 5e-5 * np.sin(3 * t)
-    figures = []
-    save = plots._save
-    monkeypatch.setattr(plots, "_save", lambda fig, path: (figures.append(fig),
-                                                           save(fig, path))[1])
+    figures = _collect_figures(monkeypatch)
     plots.plot_joints(tmp_path / "j.png", t, q, qd, tau, None)
     fig, = figures
     renderer = fig.canvas.get_renderer()
@@ -194,10 +200,7 @@ def test_joints_labels_are_plain_text(tmp_path, monkeypatch):
     t, q, qd, tau = joint_data()
     tau = tau.copy()
     tau[:, 5] = -2e-4 + 5e-5 * np.sin(3 * t)
-    figures = []
-    save = plots._save
-    monkeypatch.setattr(plots, "_save", lambda fig, path: (figures.append(fig),
-                                                           save(fig, path))[1])
+    figures = _collect_figures(monkeypatch)
     plots.plot_joints(tmp_path / "j.png", t, q, qd, tau, None)
     fig, = figures
     texts = [fig.texts, *(ax.texts for ax in fig.axes)]
@@ -215,10 +218,7 @@ def test_plots_make_ticks_only_inside_the_view(tmp_path, monkeypatch, trajectory
     """matplotlib makes a tick (five artists) per location of the locator, drawn or not:
     the locators give only the ticks inside the view, the same ones drawn."""
     _, t, v = trajectory
-    figures = []
-    save = plots._save
-    monkeypatch.setattr(plots, "_save", lambda fig, path: (figures.append(fig),
-                                                           save(fig, path))[1])
+    figures = _collect_figures(monkeypatch)
     plots.plot_joints(tmp_path / "j.png", *joint_data(), None)
     plots.plot_tcp(tmp_path / "tcp.png", t, *v, via_times=[0.5, 1.0])
     for fig in figures:
@@ -238,10 +238,7 @@ def test_joints_draw_their_own_ticks_where_matplotlib_would(tmp_path, monkeypatc
     from matplotlib.ticker import MaxNLocator
 
     t, q, qd, tau = joint_data()
-    figures = []
-    save = plots._save
-    monkeypatch.setattr(plots, "_save", lambda fig, path: (figures.append(fig),
-                                                           save(fig, path))[1])
+    figures = _collect_figures(monkeypatch)
     plots.plot_joints(tmp_path / "j.png", t, q, qd, tau, None)
     fig, = figures
     renderer = fig.canvas.get_renderer()
