@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from _rapid_tool import rapidchecker_runs
 from conftest import mapped, small_joint_path
 
 from planner.errors import InputError
@@ -117,16 +118,7 @@ def test_other_controllers_lists_are_refused():
         format_rapid(fan, "HEY")
 
 
-def _rapidchecker_runs():
-    try:
-        r = subprocess.run([sys.executable, "-m", "rapidchecker", "--help"],
-                           capture_output=True, timeout=60)
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-    return r.returncode == 0
-
-
-needs_rapidchecker = pytest.mark.skipif(not _rapidchecker_runs(),
+needs_rapidchecker = pytest.mark.skipif(not rapidchecker_runs(),
                                         reason="rapidchecker does not run as a program "
                                                "(python -m rapidchecker) in this environment")
 

@@ -1,5 +1,5 @@
-"""Whether the external RAPID checker runs here (`python -m rapidchecker`), for the live
-modules' tests (a test tool: never imported, run as a program)."""
+"""Whether the external RAPID checker runs here (`python -m rapidchecker`), for the tests
+of the RAPID the planner writes (a test tool: never imported, run as a program)."""
 
 import functools
 import subprocess
