@@ -107,24 +107,20 @@ GIRTH = 0.15
 
 
 def sweep_radii(robot, tool_length: float, spans) -> np.ndarray:
-    """Two (G, 6) arrays of upper bounds, per group of pairs (`Distances`: its chain span
-    lo < hi) and joint k, m: on the distance from joint k's axis of any point of the
-    group's distal body (chain position hi) that joint k moves relative to the other
-    body: |a_k| and rows k+1…hi's |a_i| + |d_i| of the DH table (d_k runs along the
-    axis itself), the tool's length when hi is the last link, and `GIRTH` (0 for a
-    joint outside (lo, hi]); and the same for the proximal body (chain position lo) and
-    the joints 1…lo that move it."""
+    """(G, 6) upper bounds, per group of pairs (`Distances`: its chain span lo < hi) and
+    joint k, m: on the distance from joint k's axis of any point of the group's distal
+    body (chain position hi) that joint k moves relative to the other body: |a_k| and
+    rows k+1…hi's |a_i| + |d_i| of the DH table (d_k runs along the axis itself), the
+    tool's length when hi is the last link, and `GIRTH` (0 for a joint outside
+    (lo, hi])."""
     dh = robot.dh
     a, d = np.abs(np.asarray(dh.a, float)), np.abs(np.asarray(dh.d, float))
     out = np.zeros((len(spans), 6))
-    proximal = np.zeros((len(spans), 6))
     for g, (lo, hi) in enumerate(spans):
         for k in range(lo, hi):          # joint k+1 (0-based row k)
             out[g, k] = a[k] + np.sum((a + d)[k + 1:hi]) + GIRTH + \
                 (tool_length if hi == 6 else 0.0)
-        for k in range(lo):              # the proximal body's own motion
-            proximal[g, k] = a[k] + np.sum((a + d)[k + 1:lo]) + GIRTH
-    return out, proximal
+    return out
 
 
 def _setup(ctx):
@@ -168,7 +164,7 @@ def _run_chunk(task) -> ChunkResult:
     a = np.asarray(a, dtype=int)
     b = np.asarray(b, dtype=int)
     P = a.size
-    robot, kin, scene, radius, _ = _setup(ctx)
+    robot, kin, _, _, _ = _setup(ctx)
     began = time.process_time()   # (a worker's one-time setup left out)
     ends = ctx.ends
     xa, xb = ends.exit[a], ends.entry[b]
@@ -282,8 +278,7 @@ def _run_chunk(task) -> ChunkResult:
         cond_max[pairs_l] = np.maximum.reduceat(cond[live], starts)
         live = ok[owner]
     if live.any():
-        clear, hit = _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd,
-                                 t_all, v_all, acc_all)
+        clear, hit = _collisions(ctx, a, b, ok, owner, offsets, q, t_all)
         clearance[:] = clear
         for p, text in hit.items():
             reason[p] = text
@@ -540,19 +535,18 @@ def _bounds(ctx):
         _BOUNDS.clear()
         cell = CellBounds(scene, dist, kin)
         far = Distances(scene, ctx.contact_allowed, SELF_REACH)
-        _BOUNDS[ctx.token] = (cell, SelfGrid(dist, radius[0], set(cell.groups), far))
+        _BOUNDS[ctx.token] = (cell, SelfGrid(dist, radius, set(cell.groups), far))
     return _BOUNDS[ctx.token]
 
 
-def _collisions(ctx, scene, radius, a, b, ok, owner, offsets, q, qd, qdd, t_all, v_all,
-                acc_all):
+def _collisions(ctx, a, b, ok, owner, offsets, q, t_all):
     """The smallest clearance per pair (a lower bound, m; inf: none within reach) and
     the pairs that collide (index → reason: the first sample found colliding), by the
     check of the module docstring."""
     P = a.size
     clearance = np.full(P, math.inf)
     hits: dict[int, str] = {}
-    _, kin, _, _, dist = _CACHE[ctx.token]
+    dist = _CACHE[ctx.token][4]
     from planner.palette.clearance import SELF_RUN
 
     cell, grid = _bounds(ctx)
