@@ -33,6 +33,7 @@ Branch 0 (front, up, q5 ≥ 0) contains the zero pose. Pure numpy; no pydrake.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -111,30 +112,28 @@ class ArmGeometry:
                                  name=f"dh.{name}", value=float(value), valid=valid)
         # Constants of the solution, computed once (the dataclass is frozen).
         ca6, sa6 = np.cos(dh.alpha[5]), np.sin(dh.alpha[5])
-        for name, value in (("_cos_alpha", c), ("_sin_alpha", s), ("_d4p", self.d4p),
-                            ("_rho", self.rho), ("_beta", self.beta),
-                            ("_elbow_up_sign", self.elbow_up_sign), ("_k", float(-s[3])),
+        for name, value in (("_cos_alpha", c), ("_sin_alpha", s), ("_k", float(-s[3])),
                             ("_Rx_m_a6", np.array([[1.0, 0.0, 0.0], [0.0, ca6, sa6],
                                                    [0.0, -sa6, ca6]]))):
             object.__setattr__(self, name, value)
 
-    # Derived constants -------------------------------------------------------------------
-    @property
+    # Derived constants (computed once) -----------------------------------------------
+    @cached_property
     def d4p(self) -> float:
         """d4' = −sin α3 · d4: the signed forearm length in the arm plane (m)."""
         return float(-np.sin(self.dh.alpha[2]) * self.dh.d[3])
 
-    @property
+    @cached_property
     def rho(self) -> float:
         """Distance from the J3 axis to the wrist centre (m)."""
         return float(np.hypot(self.dh.a[2], self.d4p))
 
-    @property
+    @cached_property
     def beta(self) -> float:
         """Angle of the J3-to-wrist-centre segment in DH frame 3's x–y plane (rad)."""
         return float(np.arctan2(self.d4p, self.dh.a[2]))
 
-    @property
+    @cached_property
     def elbow_up_sign(self) -> float:
         """Sign of θ3 + β at the zero pose: the "up" elbow of the front shoulder."""
         value = wrap_angle(np.array(self.dh.theta_offset[2] + self.beta))
@@ -176,13 +175,13 @@ class ArmGeometry:
 
         # Elbow (N, S, 2 elbows).
         a1, d1, a2, a3 = dh.a[0], dh.d[0], dh.a[1], dh.a[2]
-        d4p, rho, beta = self._d4p, self._rho, self._beta
+        d4p, rho, beta = self.d4p, self.rho, self.beta
         x = r - a1
         y = (sa[0] * (pz - d1))[:, None]
         cos_e = (x**2 + y**2 - a2**2 - rho**2) / (2.0 * a2 * rho)
         reachable = np.abs(cos_e) <= 1.0 + REACH_TOL
         gamma = np.arccos(np.clip(cos_e, -1.0, 1.0))
-        up = self._elbow_up_sign * np.array([1.0, -1.0])  # per shoulder: front, back
+        up = self.elbow_up_sign * np.array([1.0, -1.0])  # per shoulder: front, back
         sign = np.stack([up, -up], axis=1)  # (shoulder, elbow)
         sign = sign[None] if shoulder is None else \
             sign[np.asarray(shoulder, dtype=int)][:, None]
