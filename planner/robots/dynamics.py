@@ -175,11 +175,12 @@ class ChainDynamics:
             # R_M = R_F Rot(u, q) = c R_F + s R_F [u]× + (1 − c) (R_F u) uᵀ (Rodrigues),
             # column by column, without the terms that a zero of u makes zero.
             R_M = np.empty((3, 3, N))
-            S = _rot_const(R_F, skew(u))
+            K = skew(u)
+            S = _rot_const(R_F, K)
             one_minus_c_z = (1.0 - c) * z
             for k in range(3):
                 col = c * R_F[:, k]
-                if any(skew(u)[:, k] != 0):
+                if any(K[:, k] != 0):
                     col = col + s * S[:, k]
                 if u[k] != 0:
                     col = col + one_minus_c_z * u[k]
