@@ -65,7 +65,7 @@ class CellBounds:
         from pydrake.geometry import Box, Convex, Cylinder, Sphere
 
         plant, inspector = scene.plant, scene.scene_graph.model_inspector()
-        chain = dist._chain(scene)
+        chain = dist.chain
         cell = set(scene.cell_bodies)
 
         def body_of(gid):

@@ -433,7 +433,7 @@ class Distances:
         self.plant_context = plant.GetMyContextFromRoot(self.context)
         self.sg_context = scene.scene_graph.GetMyContextFromRoot(self.context)
         self.port = scene.scene_graph.get_query_output_port()
-        chain = self._chain(scene)
+        chain = self.chain = self._chain(scene)   # body name → chain position
         inspector = scene.scene_graph.model_inspector()
         skip = {tuple(sorted(p)) for p in allowed}
 
